@@ -1,0 +1,102 @@
+"""``mrr-config``: the command-line program of mrr-toolkit.
+
+A thin layer over the library: it parses arguments, calls one library function per command and
+turns every error a user can cause into one line on stderr and exit code 2. Heavy libraries
+(Pinocchio, xacro, Meshcat) are imported only by the commands that need them, so that ``--help``
+answers at once.
+
+Exit codes: 0 success (verified), 1 verification failed, 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def _add_config(p: argparse.ArgumentParser) -> None:
+    p.add_argument("config", nargs="?", default=None, metavar="CONFIG",
+                   help="robot configuration (YAML file, or the name of a built-in robot); "
+                        "default: paper_planar3")
+    p.add_argument("--catalog", default=None, metavar="FILE",
+                   help="module catalog to use instead of the built-in urdf/catalog.yaml")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="mrr-config",
+        description="Modular and reconfigurable robots with joint torque sensing: compose modules "
+                    "into a URDF, derive uncertainty bounds and robust gains, verify the "
+                    "distributed controller.",
+        epilog="Exit codes: 0 success, 1 verification failed, 2 bad input.")
+    parser.add_argument("--version", action="store_true", help="print the version and exit")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    p = sub.add_parser("build", help="compose a configuration into one URDF",
+                       description="Compose a robot configuration into one URDF (to stdout, or "
+                                   "written atomically with -o).")
+    _add_config(p)
+    p.add_argument("-o", "--output", metavar="FILE", help="write the URDF to FILE")
+
+    p = sub.add_parser("modules", help="list the module catalog",
+                       description="List every module type of the catalog with its key data.")
+    p.add_argument("--catalog", default=None, metavar="FILE",
+                   help="module catalog to use instead of the built-in one")
+
+    p = sub.add_parser("robots", help="list the built-in robot configurations")
+    return parser
+
+
+def _cmd_build(args) -> int:
+    from mrr_toolkit.commands import build_command
+
+    text = build_command(args.config, args.catalog, args.output)
+    if args.output is None:
+        sys.stdout.write(text)
+    return EXIT_OK
+
+
+def _cmd_modules(args) -> int:
+    from mrr_toolkit.commands import modules_table
+
+    sys.stdout.write(modules_table(args.catalog))
+    return EXIT_OK
+
+
+def _cmd_robots(args) -> int:
+    from mrr_toolkit.resources import builtin_robots
+
+    sys.stdout.write("".join(f"{name}\n" for name in builtin_robots()))
+    return EXIT_OK
+
+
+_COMMANDS = {"build": _cmd_build, "modules": _cmd_modules, "robots": _cmd_robots}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``mrr-config`` with ``argv`` (default: ``sys.argv[1:]``); returns the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.version:
+        from mrr_toolkit import __version__
+
+        print(f"mrr-config {__version__}")
+        return EXIT_OK
+    if args.command is None:
+        parser.print_help()
+        return EXIT_BAD_INPUT
+    from mrr_toolkit.errors import MRRError
+
+    try:
+        return _COMMANDS[args.command](args)
+    except MRRError as exc:
+        print(f"mrr-config {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except BrokenPipeError:  # `mrr-config build | head`
+        return EXIT_OK
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,58 @@
+"""The library side of each ``mrr-config`` command: everything but argument parsing and printing.
+
+Each function takes the command's arguments as plain values and returns what the command shows,
+so that the CLI stays thin and the same work is callable from Python.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .catalog import JointModule, load_catalog
+from .config import RobotConfig, load_config
+from .errors import InputFileError
+from .resources import resolve_config
+
+
+def load_robot(config: str | None, catalog: str | None = None) -> RobotConfig:
+    """The robot configuration named by a CLI argument (a file or a built-in robot name)."""
+    path = resolve_config(config)
+    return load_config(path, load_catalog(catalog) if catalog else None)
+
+
+def build_command(config: str | None, catalog: str | None, output: str | None) -> str:
+    """``mrr-config build``: the URDF text; written atomically to ``output`` when given."""
+    from .assemble import build_urdf, write_atomic
+
+    robot = load_robot(config, catalog)
+    text = build_urdf(robot)
+    if output is not None:
+        out = Path(output)
+        if out.is_dir():
+            raise InputFileError(out, "is a directory: give a file name for the URDF")
+        if not out.parent.exists() and str(out.parent):
+            raise InputFileError(out, f"folder {out.parent} does not exist")
+        write_atomic(out, text)
+    return text
+
+
+def modules_table(catalog: str | None = None) -> str:
+    """``mrr-config modules``: the catalog as a fixed-width table."""
+    cat = load_catalog(catalog)
+    head = ("type", "kind", "mass[kg]", "I_m[kg m^2]", "gear", "M_i[kg m^2]", "sensor FS[N m]",
+            "description")
+    rows = []
+    for name in cat.names():
+        d = cat.datasheet(name)
+        if isinstance(d, JointModule):
+            rows.append((name, d.kind.value, f"{d.link.mass:g}", f"{d.rotor.inertia:.3g}",
+                         f"{d.gear_ratio:g}", f"{d.M:.4g}", f"{d.sensor.full_scale:g}",
+                         d.description))
+        else:
+            rows.append((name, d.kind.value, f"{d.inertial.mass:g}", "-", "-", "-", "-",
+                         d.description))
+    widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head) - 1)]
+    lines = []
+    for r in [head, *rows]:
+        lines.append("  ".join(c.ljust(w) for c, w in zip(r[:-1], widths)) + "  " + r[-1])
+    return "\n".join(lines) + "\n"

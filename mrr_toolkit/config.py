@@ -1,0 +1,211 @@
+"""Robot configurations: which modules, in which order, mounted how.
+
+A configuration file (YAML) names the robot, gravity, an ordered list of modules from the catalog
+(type, optional id, per-module parameter overrides, mounting on the previous module's output
+flange), an optional payload at the last flange and an optional simulation scenario::
+
+    name: my_arm
+    gravity: [0, 0, -9.81]
+    modules:
+      - type: base_standard
+      - type: act_large
+        id: shoulder
+        mount: {xyz: [0, 0, 0], rpy: [0, 0, 0]}
+        overrides: {gear_ratio: 120, rotor: {misalignment: 0.01}}
+    payload: {mass: 0.5, com: [0.05, 0, 0], inertia: {ixx: 1e-4, iyy: 1e-4, izz: 1e-4}}
+
+The mounting is what reconfiguration changes: it places the module's housing relative to the
+previous module's output flange, and so decides the products ``z_mi^T z_j`` of the coupling terms.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from types import MappingProxyType
+
+from .catalog import (Catalog, Datasheet, Frame, Inertial, Kind, check_inertia, load_catalog,
+                      parse_datasheet, parse_frame)
+from .schema import Fields, deep_merge, load_yaml
+
+_ID = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+_TOP_FIELDS = ("name", "description", "gravity", "modules", "payload", "scenario")
+_MODULE_FIELDS = ("type", "id", "mount", "overrides")
+
+
+@dataclass(frozen=True)
+class ModuleInstance:
+    """One module of a robot: its id (the URDF name prefix), its datasheet, its mounting.
+
+    Attributes:
+        id: unique name within the robot; a joint module's joint is called by it.
+        datasheet: the catalog datasheet with this instance's overrides applied.
+        mount: placement of this module's housing (input flange) in the previous output flange.
+        index: position in the configuration's module list.
+    """
+
+    id: str
+    datasheet: Datasheet
+    mount: Frame
+    index: int
+
+    @property
+    def kind(self) -> Kind:
+        return self.datasheet.kind
+
+    @property
+    def type(self) -> str:
+        return self.datasheet.type
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    """A checked robot configuration.
+
+    Attributes:
+        name: robot name (the URDF's robot name).
+        gravity: gravity vector in the base frame [m/s^2].
+        modules: the modules from base to tip.
+        payload: extra mass at the last flange, or ``None``.
+        scenario: the raw ``scenario`` mapping (checked by the simulation stage).
+        source: the file it was read from.
+    """
+
+    name: str
+    description: str
+    gravity: tuple[float, float, float]
+    modules: tuple[ModuleInstance, ...]
+    payload: Inertial | None
+    scenario: Mapping
+    source: str
+
+    @property
+    def joint_modules(self) -> tuple[ModuleInstance, ...]:
+        """The actuated modules, from the base up (joint i of the paper is the i-th of these)."""
+        return tuple(m for m in self.modules if m.kind is Kind.JOINT)
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        return tuple(m.id for m in self.joint_modules)
+
+
+def load_config(path: Path | str, catalog: Catalog | None = None) -> RobotConfig:
+    """Read and check a robot configuration file against ``catalog`` (default: the toolkit's)."""
+    path = Path(path)
+    data = load_yaml(path)
+    return parse_config(data, str(path), catalog if catalog is not None else load_catalog())
+
+
+def parse_config(data: Mapping, source: str, catalog: Catalog) -> RobotConfig:
+    """Check a configuration mapping; every error names ``source`` and the field path."""
+    top = Fields(data, source)
+    name = top.string("name")
+    if not _ID.match(name):
+        top.fail("name", name, "must start with a letter and hold only letters, digits and _")
+    description = top.raw("description", "")
+    if not isinstance(description, str):
+        top.fail("description", description, "expected a string")
+    gravity = top.vector("gravity", default=[0.0, 0.0, -9.81], unit="m/s^2")
+    entries = top.items("modules")
+    if not entries:
+        top.fail("modules", entries, "the module list is empty: a robot needs a base and at least "
+                                     "one joint module")
+    modules = []
+    seen: dict[str, int] = {}
+    counters: dict[Kind, int] = {}
+    for index, entry in enumerate(entries):
+        module = _parse_module(entry, index, source, catalog, counters)
+        if module.id in seen:
+            Fields(entry, source, f"modules[{index}]").fail(
+                "id", module.id, f"duplicate module id: modules[{seen[module.id]}] has it already")
+        seen[module.id] = index
+        modules.append(module)
+    if modules[0].kind is not Kind.BASE:
+        Fields(entries[0], source, "modules[0]").fail(
+            "type", modules[0].type, f"the first module must be a base, this one is a "
+                                     f"{modules[0].kind.value}; base types: "
+                                     f"{', '.join(_types_of(catalog, Kind.BASE))}")
+    for module in modules[1:]:
+        if module.kind is Kind.BASE:
+            Fields(entries[module.index], source, f"modules[{module.index}]").fail(
+                "type", module.type, "a base can only be the first module")
+    if not any(m.kind is Kind.JOINT for m in modules):
+        top.fail("modules", [m.type for m in modules], "the robot has no joint module")
+    for module in modules[:-1]:
+        if module.kind is Kind.TOOL:
+            Fields(entries[module.index], source, f"modules[{module.index}]").fail(
+                "type", module.type, "a tool can only be the last module")
+
+    payload = None
+    if top.has("payload"):
+        pf = top.sub("payload")
+        mass = pf.number("mass", low=0, unit="kg")
+        if mass > 0:
+            com = pf.vector("com", default=[0.0, 0.0, 0.0], unit="m")
+            inf = pf.sub("inertia")
+            vals = {k: inf.number(k, unit="kg m^2") for k in ("ixx", "iyy", "izz")}
+            vals.update({k: inf.number(k, 0.0, unit="kg m^2") for k in ("ixy", "ixz", "iyz")})
+            inf.finish()
+            payload = Inertial(mass, com, **vals)
+            check_inertia(payload, pf, "inertia")
+        else:
+            pf.raw("com", None)
+            pf.raw("inertia", None)
+        pf.finish()
+    scenario = top.raw("scenario", {})
+    if not isinstance(scenario, Mapping):
+        top.fail("scenario", scenario, "expected a mapping of scenario options")
+    top.finish()
+    return RobotConfig(name, description, gravity, tuple(modules), payload,
+                       MappingProxyType(dict(scenario)), source)
+
+
+def _types_of(catalog: Catalog, kind: Kind) -> list[str]:
+    return [n for n in catalog.names() if catalog.raw(n).get("kind") == kind.value]
+
+
+def _parse_module(entry, index: int, source: str, catalog: Catalog,
+                  counters: dict) -> ModuleInstance:
+    path = f"modules[{index}]"
+    f = Fields(entry, source, path)
+    type_name = f.string("type")
+    if type_name not in catalog.modules:
+        f.fail("type", type_name, f"unknown module type; the catalog has: "
+                                  f"{', '.join(catalog.names())}")
+    overrides = f.raw("overrides", {})
+    if not isinstance(overrides, Mapping):
+        f.fail("overrides", overrides, "expected a mapping of datasheet parameters")
+    for forbidden in ("kind",):
+        if forbidden in overrides:
+            f.fail(f"overrides.{forbidden}", overrides[forbidden], "the kind of a module cannot "
+                                                                   "be overridden")
+    raw = catalog.raw(type_name)
+    merged = deep_merge(raw, overrides, source, f"{path}.overrides")
+
+    def origin(keys: tuple) -> tuple:
+        node = overrides
+        for key in keys:
+            if isinstance(node, Mapping) and key in node:
+                node = node[key]
+                if not isinstance(node, Mapping) or key == "inertia":
+                    return source, ".".join([f"{path}.overrides", *map(str, keys)])
+            else:
+                return catalog.source, ".".join([f"modules.{type_name}", *map(str, keys)])
+        return source, ".".join([f"{path}.overrides", *map(str, keys)])
+
+    datasheet = parse_datasheet(type_name, merged, Fields(merged, source, "", origin))
+    kind = datasheet.kind
+    counters[kind] = counters.get(kind, 0) + 1
+    default_id = {Kind.BASE: "base", Kind.JOINT: "j", Kind.LINK: "link", Kind.TOOL: "tool"}[kind]
+    if kind is not Kind.BASE:
+        default_id += str(counters[kind])
+    module_id = f.string("id", default_id)
+    if not _ID.match(module_id):
+        f.fail("id", module_id, "must start with a letter and hold only letters, digits and _")
+    mount = parse_frame(f.sub("mount", {}))
+    if kind is Kind.BASE and f.has("mount"):
+        f.fail("mount", entry["mount"], "a base is not mounted on anything: remove 'mount'")
+    f.finish()
+    return ModuleInstance(module_id, datasheet, mount, index)

@@ -1,0 +1,208 @@
+"""Validated reading of YAML documents into typed values, with field paths in every error.
+
+A :class:`Fields` wraps one mapping of a document. Each accessor reads one key, checks its type and
+range, and raises :class:`~mrr_toolkit.errors.ConfigError` naming the file, the field path (like
+``modules[3].mount.rpy``), the value and what is allowed. :meth:`Fields.finish` rejects keys that
+were never read, which catches typos.
+
+Where a value may come from one of two files (a catalog datasheet with a robot configuration's
+overrides on top), ``origin`` maps a key path to the file and field path to blame.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from pathlib import Path
+
+import yaml
+
+from .errors import ConfigError, InputFileError
+
+Origin = Callable[[tuple], tuple]
+
+MISSING = object()  # sentinel: a field without a default is required
+
+
+def load_yaml(path: Path | str) -> dict:
+    """Read a YAML file whose top level is a mapping; one-line errors for every way it can fail."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputFileError(path, "no such file") from None
+    except IsADirectoryError:
+        raise InputFileError(path, "is a directory, expected a YAML file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputFileError(path, f"cannot be read ({exc.__class__.__name__})") from None
+    if not text.strip():
+        raise InputFileError(path, "is empty, expected a YAML mapping")
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
+        raise InputFileError(path, f"YAML syntax error: {where}{problem}") from None
+    if data is None:
+        raise InputFileError(path, "holds no data, expected a YAML mapping")
+    if not isinstance(data, dict):
+        raise InputFileError(path, f"top level is a {type(data).__name__}, expected a mapping")
+    return data
+
+
+def _join(path: str, key) -> str:
+    if isinstance(key, int):
+        return f"{path}[{key}]"
+    return f"{path}.{key}" if path else str(key)
+
+
+class Fields:
+    """Typed, checked access to one mapping of a YAML document.
+
+    Args:
+        data: the mapping.
+        source: file the mapping came from (used in errors).
+        path: field path of the mapping inside the document (``""`` at top level).
+        origin: optional ``(keys) -> (source, field path)`` to blame a value on another file.
+        keys: key path of this mapping from the root the ``origin`` function knows.
+    """
+
+    def __init__(self, data, source, path: str = "", origin: Origin | None = None,
+                 keys: tuple = ()):
+        self.source = source
+        self.path = path
+        self._origin = origin
+        self._keys = keys
+        if not isinstance(data, Mapping):
+            src, field = self.where()
+            raise ConfigError(src, field or "(top level)", data, "expected a mapping of fields")
+        self.data = data
+        self._read: set = set()
+
+    # -------------------------------------------------------------------------------- plumbing
+    def where(self, key=None) -> tuple:
+        """The (file, field path) to blame for ``key`` (or for this mapping)."""
+        keys = self._keys if key is None else self._keys + (key,)
+        if self._origin is not None:
+            return self._origin(keys)
+        return self.source, (self.path if key is None else _join(self.path, key))
+
+    def fail(self, key, value, allowed: str):
+        src, field = self.where(key)
+        raise ConfigError(src, field, value, allowed)
+
+    def has(self, key) -> bool:
+        return key in self.data
+
+    def raw(self, key, default=MISSING):
+        self._read.add(key)
+        if key not in self.data:
+            if default is MISSING:
+                src, field = self.where(key)
+                raise ConfigError(src, field, None, "required field is missing")
+            return default
+        return self.data[key]
+
+    def sub(self, key, default=MISSING) -> Fields:
+        """The nested mapping under ``key``; ``default`` (a dict) when it is absent."""
+        value = self.raw(key, default)
+        return Fields(value, self.source, _join(self.path, key), self._origin, self._keys + (key,))
+
+    def items(self, key) -> list:
+        """The list under ``key`` as ``(index, value)`` pairs, with its field paths."""
+        value = self.raw(key)
+        if not isinstance(value, list):
+            self.fail(key, value, "expected a list")
+        return value
+
+    def finish(self, allowed_extra: tuple = ()) -> None:
+        """Reject every key that was not read: a typo, or a field this object does not have."""
+        for key in self.data:
+            if key not in self._read and key not in allowed_extra:
+                known = sorted(str(k) for k in self._read | set(allowed_extra))
+                self.fail(key, self.data[key], f"unknown field; known fields here: {', '.join(known)}")
+
+    # ------------------------------------------------------------------------------- accessors
+    def string(self, key, default=MISSING) -> str:
+        value = self.raw(key, default)
+        if not isinstance(value, str) or not value:
+            self.fail(key, value, "expected a non-empty string")
+        return value
+
+    def number(self, key, default=MISSING, *, low: float | None = None, high: float | None = None,
+               low_open: bool = False, unit: str = "") -> float:
+        """A finite real number within [low, high] (``low_open``: strictly above ``low``)."""
+        value = self.raw(key, default)
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.fail(key, value, f"expected a number{_unit(unit)}")
+        value = float(value)
+        if not math.isfinite(value):
+            self.fail(key, value, "expected a finite number")
+        if low is not None and (value <= low if low_open else value < low):
+            bound = f"> {low:g}" if low_open else f">= {low:g}"
+            self.fail(key, value, f"must be {bound}{_unit(unit)}")
+        if high is not None and value > high:
+            self.fail(key, value, f"must be <= {high:g}{_unit(unit)}")
+        return value
+
+    def vector(self, key, n: int = 3, default=MISSING, unit: str = "") -> tuple:
+        value = self.raw(key, default)
+        if (not isinstance(value, (list, tuple)) or len(value) != n
+                or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value)):
+            self.fail(key, value, f"expected a list of {n} numbers{_unit(unit)}")
+        if not all(math.isfinite(float(v)) for v in value):
+            self.fail(key, value, "expected finite numbers")
+        return tuple(float(v) for v in value)
+
+    def interval(self, key, default=MISSING, *, low: float | None = None, unit: str = "") -> tuple:
+        """A range ``[lo, hi]`` with lo <= hi (and lo >= ``low`` when given)."""
+        lo, hi = self.vector(key, 2, default, unit)
+        if lo > hi:
+            self.fail(key, [lo, hi], "inverted range: write [low, high] with low <= high")
+        if low is not None and lo < low:
+            self.fail(key, [lo, hi], f"lower end must be >= {low:g}{_unit(unit)}")
+        return lo, hi
+
+
+def _unit(unit: str) -> str:
+    return f" [{unit}]" if unit else ""
+
+
+def deep_merge(base: Mapping, override: Mapping, source, path: str) -> dict:
+    """``base`` with the values of ``override`` put in, key by key.
+
+    Every key of ``override`` must exist in ``base``: overriding a parameter the module does not have
+    is an error naming it.
+    """
+    merged = dict(base)
+    for key, value in override.items():
+        if key not in base:
+            known = ", ".join(sorted(str(k) for k in base))
+            raise ConfigError(source, _join(path, key), value,
+                              f"the module has no such parameter; it has: {known}")
+        if isinstance(base[key], Mapping) and not _is_leaf_mapping(key, base[key]):
+            if not isinstance(value, Mapping):
+                raise ConfigError(source, _join(path, key), value,
+                                  "expected a mapping of the parameters under it")
+            merged[key] = deep_merge(base[key], value, source, _join(path, key))
+        else:
+            merged[key] = value
+    return merged
+
+
+def _is_leaf_mapping(key, value) -> bool:
+    # An inertia tensor given as a mapping is replaced whole, so that a user can write the full
+    # tensor without inheriting off-diagonal terms from the datasheet.
+    return key == "inertia"
+
+
+def load_text_yaml(text: str, source: str) -> dict:
+    """Parse YAML given as text (a packaged resource); errors as for :func:`load_yaml`."""
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise InputFileError(source, f"YAML syntax error: {str(exc).splitlines()[0]}") from None
+    if not isinstance(data, dict):
+        raise InputFileError(source, "top level must be a mapping")
+    return data

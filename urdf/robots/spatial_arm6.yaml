@@ -1,0 +1,36 @@
+# A six-joint spatial arm from the actuator family: large modules at the shoulder, medium at the
+# elbow, small at the wrist. Each mounting turns the next joint axis 90 degrees about the previous
+# link's axis, so neighbouring joint axes are perpendicular and the coupling terms z_mi^T z_j and
+# z_mi^T (z_k x z_j) vary with the configuration. Module j4's rotor is mounted 1 degree off its
+# designed axis (a misalignment the bounds must cover).
+name: spatial_arm6
+description: Six-joint spatial arm of large, medium and small actuator modules with a gripper
+gravity: [0.0, 0.0, -9.81]
+modules:
+  - type: base_standard
+  - type: act_large
+    id: j1
+    mount: {xyz: [0.0, 0.0, 0.0], rpy: [0.0, 0.0, 0.0]}
+  - type: act_large
+    id: j2
+    mount: {xyz: [0.0, 0.0, 0.0], rpy: [1.5707963267948966, 0.0, 0.0]}
+  - type: act_medium
+    id: j3
+    mount: {xyz: [0.0, 0.0, 0.0], rpy: [0.0, 0.0, 0.0]}
+  - type: act_medium
+    id: j4
+    mount: {xyz: [0.0, 0.0, 0.0], rpy: [0.0, 1.5707963267948966, 0.0]}
+    overrides:
+      rotor: {misalignment: 0.017453292519943295, misalignment_axis: [1.0, 0.0, 0.0]}
+  - type: act_small
+    id: j5
+    mount: {xyz: [0.0, 0.0, 0.0], rpy: [0.0, -1.5707963267948966, 0.0]}
+  - type: act_small
+    id: j6
+    mount: {xyz: [0.0, 0.0, 0.0], rpy: [0.0, 1.5707963267948966, 0.0]}
+  - type: gripper
+    id: tool
+payload:
+  mass: 0.5
+  com: [0.04, 0.0, 0.0]
+  inertia: {ixx: 0.0002, iyy: 0.0002, izz: 0.0002}
