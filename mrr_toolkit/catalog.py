@@ -274,7 +274,10 @@ def _parse_joint(name: str, description: str, f: Fields) -> JointModule:
     lower = jf.number("lower", unit="rad")
     upper = jf.number("upper", unit="rad")
     if lower >= upper:
-        jf.fail("lower", lower, f"joint limits inverted or empty: lower must be < upper = {upper:g}")
+        key = jf.blame("lower", "upper")
+        jf.fail(key, lower if key == "lower" else upper,
+                f"joint limits inverted or empty: lower = {lower:g} must be < upper = {upper:g} "
+                f"[rad]")
     joint = JointSpec(axis, lower, upper, jf.number("velocity", low=0, low_open=True, unit="rad/s"),
                       jf.number("effort", low=0, low_open=True, unit="N m"))
     jf.finish()
@@ -283,9 +286,13 @@ def _parse_joint(name: str, description: str, f: Fields) -> JointModule:
     inertia = rf.number("inertia", low=0, low_open=True, unit="kg m^2")
     transverse = rf.number("inertia_transverse", low=0, unit="kg m^2")
     if 2 * transverse < inertia * (1 - 1e-12):
-        rf.fail("inertia_transverse", transverse,
-                f"violates the triangle inequality of an inertia tensor: must be >= inertia/2 = "
-                f"{inertia / 2:g} kg m^2 (a thin disc has exactly half)")
+        if rf.blame("inertia_transverse", "inertia") == "inertia_transverse":
+            rf.fail("inertia_transverse", transverse,
+                    f"violates the triangle inequality of an inertia tensor: must be >= inertia/2 "
+                    f"= {inertia / 2:g} kg m^2 (a thin disc has exactly half)")
+        rf.fail("inertia", inertia,
+                f"violates the triangle inequality of an inertia tensor: must be <= "
+                f"2 * inertia_transverse = {2 * transverse:g} kg m^2 (a thin disc has exactly that)")
     rotor = RotorSpec(
         inertia=inertia,
         inertia_transverse=transverse,
@@ -366,7 +373,7 @@ def _unit_vector(f: Fields, key: str, default=None) -> Vec3:
     v = np.array(f.vector(key, default=MISSING if default is None else default))
     n = float(np.linalg.norm(v))
     if n < 1e-9:
-        f.fail(key, list(v), "an axis must be a non-zero vector, e.g. [0, 0, 1]")
+        f.fail(key, [float(x) for x in v], "an axis must be a non-zero vector, e.g. [0, 0, 1]")
     return tuple(float(x) for x in v / n)
 
 

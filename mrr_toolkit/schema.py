@@ -24,6 +24,32 @@ Origin = Callable[[tuple], tuple]
 MISSING = object()  # sentinel: a field without a default is required
 
 
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, refusing a key written twice in one mapping.
+
+    The plain loader keeps the last value silently, which hides a typo as surely as a misspelt key.
+    """
+
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=True)
+            try:
+                duplicate = key in seen
+            except TypeError:  # an unhashable key; the base class reports it
+                break
+            if duplicate:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {key!r}: each key may appear once in a mapping",
+                    key_node.start_mark)
+            seen.add(key)
+        return super().construct_mapping(node, deep)
+
+
+def _parse(text: str):
+    return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
+
+
 def load_yaml(path: Path | str) -> dict:
     """Read a YAML file whose top level is a mapping; one-line errors for every way it can fail."""
     path = Path(path)
@@ -33,12 +59,15 @@ def load_yaml(path: Path | str) -> dict:
         raise InputFileError(path, "no such file") from None
     except IsADirectoryError:
         raise InputFileError(path, "is a directory, expected a YAML file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputFileError(path, f"cannot be read ({exc.__class__.__name__})") from None
+    except UnicodeDecodeError:
+        raise InputFileError(path, "is not UTF-8 text, expected a YAML file") from None
+    except OSError as exc:
+        raise InputFileError(path, f"cannot be read ({exc.strerror or exc.__class__.__name__})") \
+            from None
     if not text.strip():
         raise InputFileError(path, "is empty, expected a YAML mapping")
     try:
-        data = yaml.safe_load(text)
+        data = _parse(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
@@ -91,6 +120,18 @@ class Fields:
     def fail(self, key, value, allowed: str):
         src, field = self.where(key)
         raise ConfigError(src, field, value, allowed)
+
+    def blame(self, *keys):
+        """Of ``keys`` that a check reads together, the one to name when the check fails.
+
+        That is the first one whose value comes from this mapping's own file: a robot
+        configuration's override rather than the catalog value it was checked against, since the
+        override is what made the combination wrong. Without an ``origin`` it is ``keys[0]``.
+        """
+        for key in keys:
+            if self.where(key)[0] == self.source:
+                return key
+        return keys[0]
 
     def has(self, key) -> bool:
         return key in self.data
@@ -200,7 +241,7 @@ def _is_leaf_mapping(key, value) -> bool:
 def load_text_yaml(text: str, source: str) -> dict:
     """Parse YAML given as text (a packaged resource); errors as for :func:`load_yaml`."""
     try:
-        data = yaml.safe_load(text)
+        data = _parse(text)
     except yaml.YAMLError as exc:
         raise InputFileError(source, f"YAML syntax error: {str(exc).splitlines()[0]}") from None
     if not isinstance(data, dict):
