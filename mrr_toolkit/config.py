@@ -33,6 +33,11 @@ from .schema import Fields, deep_merge, load_yaml
 _ID = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 _TOP_FIELDS = ("name", "description", "gravity", "modules", "payload", "scenario")
 _MODULE_FIELDS = ("type", "id", "mount", "overrides")
+# The URDF names a module's links and joints by its id plus these suffixes (see the templates in
+# urdf/modules/), and calls the payload link "payload"; an id ending like that would give two links
+# or joints one name, which no URDF parser accepts.
+_RESERVED_SUFFIXES = ("_housing", "_rotor", "_link", "_flange", "_mount", "_fixed", "_joint")
+_RESERVED_IDS = ("payload", "universe")
 
 
 @dataclass(frozen=True)
@@ -117,20 +122,18 @@ def parse_config(data: Mapping, source: str, catalog: Catalog) -> RobotConfig:
     counters: dict[Kind, int] = {}
     for index, entry in enumerate(entries):
         module = _parse_module(entry, index, source, catalog, counters)
+        here = Fields(entry, source, f"modules[{index}]")
+        if index == 0 and module.kind is not Kind.BASE:
+            here.fail("type", module.type, f"the first module must be a base, this one is a "
+                                           f"{module.kind.value}; base types: "
+                                           f"{', '.join(_types_of(catalog, Kind.BASE))}")
+        if index > 0 and module.kind is Kind.BASE:
+            here.fail("type", module.type, "a base can only be the first module")
         if module.id in seen:
-            Fields(entry, source, f"modules[{index}]").fail(
-                "id", module.id, f"duplicate module id: modules[{seen[module.id]}] has it already")
+            here.fail("id", module.id,
+                      f"duplicate module id: modules[{seen[module.id]}] has it already")
         seen[module.id] = index
         modules.append(module)
-    if modules[0].kind is not Kind.BASE:
-        Fields(entries[0], source, "modules[0]").fail(
-            "type", modules[0].type, f"the first module must be a base, this one is a "
-                                     f"{modules[0].kind.value}; base types: "
-                                     f"{', '.join(_types_of(catalog, Kind.BASE))}")
-    for module in modules[1:]:
-        if module.kind is Kind.BASE:
-            Fields(entries[module.index], source, f"modules[{module.index}]").fail(
-                "type", module.type, "a base can only be the first module")
     if not any(m.kind is Kind.JOINT for m in modules):
         top.fail("modules", [m.type for m in modules], "the robot has no joint module")
     for module in modules[:-1]:
@@ -157,7 +160,7 @@ def parse_config(data: Mapping, source: str, catalog: Catalog) -> RobotConfig:
     scenario = top.raw("scenario", {})
     if not isinstance(scenario, Mapping):
         top.fail("scenario", scenario, "expected a mapping of scenario options")
-    top.finish()
+    top.finish(_TOP_FIELDS)
     return RobotConfig(name, description, gravity, tuple(modules), payload,
                        MappingProxyType(dict(scenario)), source)
 
@@ -204,8 +207,12 @@ def _parse_module(entry, index: int, source: str, catalog: Catalog,
     module_id = f.string("id", default_id)
     if not _ID.match(module_id):
         f.fail("id", module_id, "must start with a letter and hold only letters, digits and _")
+    if module_id in _RESERVED_IDS or module_id.endswith(_RESERVED_SUFFIXES):
+        f.fail("id", module_id, f"reserved for the URDF's own names: an id must not be "
+                                f"{' or '.join(_RESERVED_IDS)} nor end in "
+                                f"{', '.join(_RESERVED_SUFFIXES)}")
     mount = parse_frame(f.sub("mount", {}))
     if kind is Kind.BASE and f.has("mount"):
         f.fail("mount", entry["mount"], "a base is not mounted on anything: remove 'mount'")
-    f.finish()
+    f.finish(_MODULE_FIELDS)
     return ModuleInstance(module_id, datasheet, mount, index)
