@@ -11,12 +11,15 @@ from pathlib import Path
 from .catalog import JointModule, load_catalog
 from .config import RobotConfig, load_config
 from .errors import InputFileError
-from .resources import resolve_config
+from .resources import builtin_robots, resolve_config
 
 
 def load_robot(config: str | None, catalog: str | None = None) -> RobotConfig:
     """The robot configuration named by a CLI argument (a file or a built-in robot name)."""
     path = resolve_config(config)
+    if not path.exists():
+        raise InputFileError(path, f"no such file, nor a built-in robot of that name; built-in "
+                                   f"robots: {', '.join(builtin_robots())}")
     return load_config(path, load_catalog(catalog) if catalog else None)
 
 
