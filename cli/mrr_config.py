@@ -46,6 +46,22 @@ def build_parser() -> argparse.ArgumentParser:
                    help="module catalog to use instead of the built-in one")
 
     p = sub.add_parser("robots", help="list the built-in robot configurations")
+
+    p = sub.add_parser("bounds", help="coupling terms, uncertainty bounds, rho values, gains",
+                       description="Derive the exact coupling terms, the bounds of Property 1 and "
+                                   "2, the rho values, the robust gains and the predicted "
+                                   "ultimate tracking bound of every joint, base to tip.")
+    p.add_argument("config", nargs="?", default=None, metavar="CONFIG|URDF",
+                   help="robot configuration (YAML or built-in name), or a URDF written by "
+                        "`mrr-config build`; default: paper_planar3")
+    p.add_argument("--catalog", default=None, metavar="FILE", help="module catalog to use")
+    p.add_argument("--json", default=None, metavar="FILE", help="write the bounds as JSON")
+    p.add_argument("--preset", choices=("paper", "auto"), default="paper",
+                   help="paper: the gains of eq. (38); auto: gains derived from --target-error")
+    p.add_argument("--target-error", type=float, default=None, metavar="E",
+                   help="wanted ultimate bound on |e| [rad] (implies --preset auto)")
+    p.add_argument("--rate", type=float, default=1000.0, metavar="HZ",
+                   help="control rate [Hz], which caps the gains (default 1000)")
     return parser
 
 
@@ -72,7 +88,17 @@ def _cmd_robots(args) -> int:
     return EXIT_OK
 
 
-_COMMANDS = {"build": _cmd_build, "modules": _cmd_modules, "robots": _cmd_robots}
+def _cmd_bounds(args) -> int:
+    from mrr_toolkit.bounds_command import bounds_command, format_bounds_table
+
+    report = bounds_command(args.config, args.catalog, args.preset, args.target_error, args.rate,
+                            args.json)
+    sys.stdout.write(format_bounds_table(report))
+    return EXIT_OK
+
+
+_COMMANDS = {"build": _cmd_build, "modules": _cmd_modules, "robots": _cmd_robots,
+             "bounds": _cmd_bounds}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,0 +1,313 @@
+"""Uncertainty bounds, joint by joint from the base up, and each joint's predicted tracking bound.
+
+For joint i (0-based here, 1-based in the paper) the closed loop, eq. (29), is disturbed by
+
+* friction parameter errors along the regressor Y (eq. 13-15): constant part learned, variable
+  part bounded by rho_1..rho_4 (half-widths of the datasheet ranges);
+* non-parametric friction |f_q| <= rho_f, plus the regressor's linearisation remainder;
+* the acceleration coupling ``I_mi z_mi^T z_j qdd_j`` of each lower joint j, written as eq. (19)
+  with ``I_j = [I_mi theta_hat, I_mi]`` and ``D_j = [qdd_j, theta_tilde qdd_j]``: theta_hat is the
+  midpoint of the certified range of the designed (nominal) term, theta_tilde what is left
+  (variation with q and alignment error), so |D_j| <= (A_j, w A_j) with A_j joint j's
+  acceleration bound (Property 2);
+* the velocity coupling ``I_mi z_mi^T (z_k x z_j) qd_k qd_j``, eq. (23), likewise with velocity
+  bounds V_k V_j;
+* the torque sensor's error, which eq. (7) passes straight into the loop (bound d, motor side).
+
+Lyapunov, eq. (30)-(37) with the sensor term: ``V_dot <= -lambda M r^2 + |r| d + c / 4`` with
+``c = rho_f eps + sum rho_n eps_pn + sum rho_D eps_D + sum rho_V eps_V``, so V_dot < 0 outside
+
+    r_bar = (d + sqrt(d^2 + lambda M c)) / (2 lambda M)          (= sqrt(c / (4 lambda M)), d = 0)
+
+and |e| <= r_bar / lambda ultimately. The paper's set S divides by 2 lambda M instead of 4: its
+inequality gives 4, so the toolkit reports r_bar as above and gives the paper's value beside it.
+
+Property 2, as used for the joints above: with r_max = max(|r(0)|, r_bar), |e_dot| <= 2 r_max +
+lambda |e(0)| and |r_dot| <= lambda r_max + (Delta + U) / M (Delta: everything that disturbs the
+loop, U: everything the compensators can add), so V_j = max|qd_d| + |e_dot|max and A_j = max|qdd_d|
++ |r_dot|max + lambda |e_dot|max. Nothing here depends on a joint above: adding a module on top
+changes no bound below it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .catalog import FRICTION_NAMES, SensorSpec
+from .coupling import chain_constants, coupling_terms, pair_indices, triple_indices
+from .errors import ConfigError, InfeasibleError
+from .friction import linearisation_remainder_bound, parameter_split, regressor_bounds
+from .gains import PAPER_GAINS, Channel, Gains, auto_gains, epsilon_of, robust_gain
+from .gains import lambda_ceiling, loop_gain_ceiling
+from .intervals import certified_ranges
+from .model import RobotModel
+from .trajectory import CosineReference
+
+#: Sensor noise enters the bound at this many standard deviations (white noise is unbounded).
+NOISE_SIGMAS = 3.0
+
+
+def sensor_error_bound(spec: SensorSpec) -> float:
+    """Bound [N m] (link side) on |measured - true| tau_s from the datasheet, delay excluded.
+
+    nonlinearity and ripple (fractions of full scale) + 3 sigma of noise + half a resolution
+    step. A delay's error depends on how fast tau_s changes; the verification measures it.
+    """
+    return (spec.full_scale * (spec.nonlinearity + spec.ripple) + NOISE_SIGMAS * spec.noise
+            + 0.5 * spec.resolution)
+
+
+@dataclass(frozen=True)
+class TermRange:
+    """One coupling term of joint i: its lower joints, nominal/actual ranges, alignment error.
+
+    Ranges are [lo, hi] over the joint-limit box: ``certified`` encloses every value (interval
+    arithmetic), ``sampled`` is the range seen at random configurations (how tight it is).
+    """
+
+    lower: tuple[str, ...]
+    nominal: tuple[float, float]
+    certified: tuple[float, float]
+    sampled: tuple[float, float]
+    alignment_error: tuple[float, float]
+    theta_hat: float
+    theta_tilde_max: float
+
+    def as_dict(self) -> dict:
+        return {"lower": list(self.lower), "nominal_certified": list(self.nominal),
+                "certified": list(self.certified), "sampled": list(self.sampled),
+                "alignment_error": list(self.alignment_error), "theta_hat": self.theta_hat,
+                "theta_tilde_max": self.theta_tilde_max}
+
+
+@dataclass(frozen=True)
+class JointBounds:
+    """Everything derived for one joint: coupling, rho values, gains, and its bounds.
+
+    Units: M [kg m^2]; rho values and d in motor-side [N m] or the units of the signal they bound
+    (see ``rho``); r_bound [rad/s]; predicted_bound (on |e|) [rad]; vel_bound [rad/s];
+    accel_bound [rad/s^2].
+    """
+
+    name: str
+    index: int
+    M: float
+    pairs: tuple[TermRange, ...]
+    triples: tuple[TermRange, ...]
+    rho: dict
+    gains: Gains
+    channels: tuple[Channel, ...]
+    c: float
+    r_bound: float
+    predicted_bound: float
+    r_bound_paper_S: float
+    vel_bound: float
+    accel_bound: float
+    loop_gain: float
+    loop_gain_ceiling: float
+    notes: tuple[str, ...] = field(default=())
+
+    def as_dict(self) -> dict:
+        return {
+            "name": self.name, "M": self.M,
+            "coupling": {"dot": [p.as_dict() for p in self.pairs],
+                         "triple": [t.as_dict() for t in self.triples]},
+            "accel_bound": self.accel_bound, "vel_bound": self.vel_bound,
+            "rho": self.rho, "gains": self.gains.as_dict(),
+            "c": self.c, "r_bound": self.r_bound, "predicted_bound": self.predicted_bound,
+            "r_bound_paper_S": self.r_bound_paper_S,
+            "loop_gain": self.loop_gain, "loop_gain_ceiling": self.loop_gain_ceiling,
+            "notes": list(self.notes),
+        }
+
+
+@dataclass(frozen=True)
+class BoundsReport:
+    """The bounds of every joint of a robot, base to tip, and the design inputs."""
+
+    robot: str
+    joints: tuple[JointBounds, ...]
+    preset: str
+    target_error: float | None
+    rate: float
+    property1_holds: bool
+
+    def as_dict(self) -> dict:
+        return {"robot": self.robot, "preset": self.preset, "target_error": self.target_error,
+                "control_rate": self.rate, "property1_holds": self.property1_holds,
+                "joints": [j.as_dict() for j in self.joints]}
+
+
+@dataclass(frozen=True)
+class Property1:
+    """Coupling-term ranges of a whole robot over its joint-limit box."""
+
+    pairs: tuple
+    triples: tuple
+    actual: tuple[np.ndarray, np.ndarray]
+    nominal: tuple[np.ndarray, np.ndarray]
+    error: tuple[np.ndarray, np.ndarray]
+    sampled: tuple[np.ndarray, np.ndarray]
+
+
+def property1(robot: RobotModel, samples: int = 20000, seed: int = 0, budget: int = 4096):
+    """Certified and sampled ranges of all coupling terms over the joint-limit box."""
+    chain = chain_constants(robot)
+    lo, hi = robot.lower, robot.upper
+    actual = certified_ranges(chain, lo, hi, "actual", budget)
+    nominal = certified_ranges(chain, lo, hi, "nominal", budget)
+    error = certified_ranges(chain, lo, hi, "error", budget)
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(lo, hi, size=(samples, robot.n))
+    terms = coupling_terms(chain, q)
+    dot_s = np.c_[terms.dot.min(axis=0), terms.dot.max(axis=0)] if terms.dot.size else \
+        np.zeros((0, 2))
+    tri_s = np.c_[terms.triple.min(axis=0), terms.triple.max(axis=0)] if terms.triple.size else \
+        np.zeros((0, 2))
+    return Property1(pair_indices(robot.n), triple_indices(robot.n), actual, nominal, error,
+                     (dot_s, tri_s))
+
+
+def _term(lower, nominal, actual, sampled, error) -> TermRange:
+    theta_hat = 0.5 * (nominal[0] + nominal[1])
+    lo = min(nominal[0], actual[0])
+    hi = max(nominal[1], actual[1])
+    w = max(abs(lo - theta_hat), abs(hi - theta_hat))
+    return TermRange(tuple(lower), tuple(map(float, nominal)), tuple(map(float, actual)),
+                     tuple(map(float, sampled)), tuple(map(float, error)), float(theta_hat),
+                     float(w))
+
+
+def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
+                  target_error: float | None = None, rate: float = 1000.0,
+                  initial_error=None, p1: Property1 | None = None) -> BoundsReport:
+    """Bounds, gains and predicted tracking bounds of every joint, from the base up.
+
+    Args:
+        reference: per joint, an object with ``qd_max`` [rad/s] and ``qdd_max`` [rad/s^2]
+            (default: the paper's 1 - cos(pi t / 3) for every joint).
+        preset: ``"paper"`` (eq. 38 for every joint) or ``"auto"`` (from ``target_error``).
+        target_error: requested ultimate bound on |e| [rad] for ``"auto"``.
+        rate: control rate [Hz]; sets the gain ceilings.
+        initial_error: per joint (e0 [rad], e_dot0 [rad/s]) (default zeros).
+    """
+    if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0):
+        raise ConfigError(None, "rate", rate, "the control rate must be > 0 Hz")
+    if preset not in ("paper", "auto"):
+        raise ConfigError(None, "preset", preset, "expected 'paper' or 'auto'")
+    if preset == "auto":
+        if target_error is None or not (math.isfinite(target_error) and target_error > 0):
+            raise ConfigError(None, "target_error", target_error,
+                              "the auto preset needs a target accuracy > 0 rad")
+    n = robot.n
+    if reference is None:
+        reference = [CosineReference()] * n
+    if initial_error is None:
+        initial_error = [(0.0, 0.0)] * n
+    p1 = p1 if p1 is not None else property1(robot)
+    names = robot.joint_names
+    vel = np.zeros(n)
+    acc = np.zeros(n)
+    joints = []
+    for i in range(n):
+        sheet = robot.modules[i]
+        M = float(robot.M_i[i])
+        I_m = float(robot.I_m[i])
+        gamma = float(robot.gear[i])
+        pairs = tuple(
+            _term([names[j]], p1.nominal[0][c], p1.actual[0][c], p1.sampled[0][c],
+                  p1.error[0][c]) for c, (ii, j) in enumerate(p1.pairs) if ii == i)
+        triples = tuple(
+            _term([names[k], names[j]], p1.nominal[1][c], p1.actual[1][c], p1.sampled[1][c],
+                  p1.error[1][c]) for c, (ii, k, j) in enumerate(p1.triples) if ii == i)
+        lower_pairs = [j for (ii, j) in p1.pairs if ii == i]
+        lower_triples = [(k, j) for (ii, k, j) in p1.triples if ii == i]
+
+        F_c, rho_p, F_max = parameter_split(sheet.friction)
+        remainder = linearisation_remainder_bound(sheet.friction)
+        rho_f = sheet.friction.rho_f + remainder
+        d = sensor_error_bound(sheet.sensor) / gamma  # motor side
+        rho_D = [(acc[j], t.theta_tilde_max * acc[j]) for j, t in zip(lower_pairs, pairs)]
+        rho_V = [(vel[k] * vel[j], t.theta_tilde_max * vel[k] * vel[j])
+                 for (k, j), t in zip(lower_triples, triples)]
+
+        # Channels with their weights: the weights of friction need this joint's velocity bound,
+        # which needs its r bound; the ultimate bound itself does not depend on weights.
+        def channels_for(v_i: float):
+            y = regressor_bounds(sheet.friction.nominal, v_i)
+            chs = [Channel("u_u", "u", 0, rho_f, 1.0)]
+            chs += [Channel(f"friction.{FRICTION_NAMES[nn]}", "p", nn, float(rho_p[nn]),
+                            float(y[nn])) for nn in range(4)]
+            # A coupling channel whose weight is zero (theta_hat = 0) carries no uncertainty
+            # either: its part of the term is weight x D. Leave it out of the bound.
+            for (j, t), rd in zip(zip(lower_pairs, pairs), rho_D):
+                chs.append(Channel(f"accel[{names[j]}].1", "D", 0, float(rd[0]),
+                                   I_m * abs(t.theta_hat)))
+                chs.append(Channel(f"accel[{names[j]}].2", "D", 1, float(rd[1]), I_m))
+            for ((k, j), t), rv in zip(zip(lower_triples, triples), rho_V):
+                chs.append(Channel(f"vel[{names[k]},{names[j]}].1", "V", 0, float(rv[0]),
+                                   I_m * abs(t.theta_hat)))
+                chs.append(Channel(f"vel[{names[k]},{names[j]}].2", "V", 1, float(rv[1]), I_m))
+            chs = [ch for ch in chs if ch.group in ("u", "p") or (ch.weight > 0 and ch.rho > 0)]
+            return chs, y
+
+        e0, ed0 = initial_error[i]
+        ref = reference[i]
+        if preset == "paper":
+            gains = PAPER_GAINS
+        else:
+            lam_guess = lambda_ceiling(rate)
+            r_guess = max(abs(ed0 + lam_guess * e0), lam_guess * target_error)
+            chs, _ = channels_for(ref.qd_max + 2 * r_guess + lam_guess * abs(e0))
+            gains, why = auto_gains(chs, M, d, target_error, rate)
+            if gains is None:
+                raise InfeasibleError(names[i], why[0], why[1])
+        lam = gains.lam
+        # Ultimate bound (the epsilons alone, not the weights, enter c).
+        chs0, _ = channels_for(ref.qd_max)
+        c = sum(ch.rho * epsilon_of(gains, ch) for ch in chs0)
+        r_bar = (d + math.sqrt(d * d + lam * M * c)) / (2 * lam * M)
+        r_paper = math.sqrt(c / (2 * lam * M)) if c > 0 else 0.0
+        r_max = max(abs(ed0 + lam * e0), r_bar)
+        e_dot_max = 2 * r_max + lam * abs(e0)
+        vel[i] = ref.qd_max + e_dot_max
+        chs, y = channels_for(vel[i])
+        Delta = (float(y @ F_max) + rho_f + d
+                 + sum(I_m * max(abs(t.certified[0]), abs(t.certified[1])) * acc[j]
+                       for j, t in zip(lower_pairs, pairs))
+                 + sum(I_m * max(abs(t.certified[0]), abs(t.certified[1])) * vel[k] * vel[j]
+                       for (k, j), t in zip(lower_triples, triples)))
+        U = rho_f + float(y @ (rho_p + F_max)) + sum(2 * ch.weight * ch.rho for ch in chs
+                                                     if ch.group in ("D", "V"))
+        r_dot_max = lam * r_max + (Delta + U) / M
+        acc[i] = ref.qdd_max + r_dot_max + lam * e_dot_max
+        loop = lam + robust_gain(gains, chs, M)
+        notes = []
+        if sheet.sensor.delay > 0:
+            notes.append(f"sensor delay {sheet.sensor.delay:g} s is not in the bound; "
+                         "verification measures its effect")
+        if loop > loop_gain_ceiling(rate):
+            notes.append(f"loop gain {loop:.3g} 1/s exceeds the {loop_gain_ceiling(rate):g} 1/s "
+                         f"ceiling of a {rate:g} Hz controller")
+        rho = {
+            "friction": dict(zip(FRICTION_NAMES, map(float, rho_p))),
+            "friction_constant": dict(zip(FRICTION_NAMES, map(float, F_c))),
+            "friction_max_error": dict(zip(FRICTION_NAMES, map(float, F_max))),
+            "rho_f_datasheet": sheet.friction.rho_f,
+            "rho_f_linearisation_remainder": remainder,
+            "rho_f": rho_f,
+            "sensor": d,
+            "sensor_link_side": sensor_error_bound(sheet.sensor),
+            "accel": [{"joint": names[j], "rho_D": [float(a), float(b)]}
+                      for j, (a, b) in zip(lower_pairs, rho_D)],
+            "vel": [{"joints": [names[k], names[j]], "rho_V": [float(a), float(b)]}
+                    for (k, j), (a, b) in zip(lower_triples, rho_V)],
+        }
+        joints.append(JointBounds(names[i], i, M, pairs, triples, rho, gains, tuple(chs), c,
+                                  r_bar, r_bar / lam, r_paper, float(vel[i]), float(acc[i]),
+                                  loop, loop_gain_ceiling(rate), tuple(notes)))
+    holds = bool(np.all(np.abs(np.r_[p1.actual[0].ravel(), p1.actual[1].ravel()]) <= 1 + 1e-12))
+    return BoundsReport(robot.name, tuple(joints), preset, target_error, float(rate), holds)

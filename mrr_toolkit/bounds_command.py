@@ -1,0 +1,92 @@
+"""``mrr-config bounds``: load a robot, derive its bounds and gains, show them as a table and JSON."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+from .bounds import BoundsReport, derive_bounds
+from .errors import ConfigError, InputFileError
+from .model import RobotModel
+
+
+def load_model(arg: str | None, catalog: str | None = None) -> RobotModel:
+    """A model from a CLI argument: a URDF written by ``mrr-config build``, or a configuration."""
+    if arg is not None and Path(arg).suffix.lower() == ".urdf":
+        return RobotModel.from_urdf(arg)
+    from .commands import load_robot  # noqa: PLC0415
+
+    return RobotModel.from_config(load_robot(arg, catalog))
+
+
+def bounds_command(arg: str | None, catalog: str | None, preset: str, target_error: float | None,
+                   rate: float, json_path: str | None) -> BoundsReport:
+    """Derive the bounds; write the JSON atomically to ``json_path`` when given."""
+    if json_path is not None:
+        _check_output(json_path)
+    if not (math.isfinite(rate) and rate > 0):
+        raise ConfigError(None, "--rate", rate, "the control rate must be a number > 0 Hz")
+    if preset == "auto" and target_error is None:
+        raise ConfigError(None, "--target-error", None, "--preset auto needs --target-error E "
+                                                         "(the wanted bound on |e| in rad)")
+    if target_error is not None and not (math.isfinite(target_error) and target_error > 0):
+        raise ConfigError(None, "--target-error", target_error, "must be a number > 0 rad")
+    if target_error is not None:
+        preset = "auto"
+    model = load_model(arg, catalog)
+    report = derive_bounds(model, preset=preset, target_error=target_error, rate=rate)
+    if json_path is not None:
+        from .assemble import write_atomic  # noqa: PLC0415
+
+        write_atomic(json_path, json.dumps(report.as_dict(), indent=2) + "\n")
+    return report
+
+
+def _check_output(path: str) -> None:
+    p = Path(path)
+    if p.is_dir():
+        raise InputFileError(p, "is a directory: give a file name for the JSON")
+    if str(p.parent) and not p.parent.exists():
+        raise InputFileError(p, f"folder {p.parent} does not exist")
+
+
+def _f(x: float) -> float:
+    return round(float(x), 12) + 0.0  # no "-0.0000" for a value that is zero to rounding
+
+
+def format_bounds_table(report: BoundsReport) -> str:
+    """A readable summary: one row per joint, then the coupling ranges."""
+    lines = [f"robot {report.robot}: preset {report.preset}"
+             + (f", target |e| <= {report.target_error:g} rad" if report.target_error else "")
+             + f", control rate {report.rate:g} Hz, Property 1 "
+             + ("holds" if report.property1_holds else "VIOLATED")]
+    head = ("joint", "M[kg m^2]", "lambda", "rho_f[N m]", "d_sensor[N m]", "c", "|r|<=[rad/s]",
+            "|e|<=[rad]", "|qd|<=", "|qdd|<=", "gain/ceiling[1/s]")
+    rows = []
+    for j in report.joints:
+        rows.append((j.name, f"{j.M:.4g}", f"{j.gains.lam:.4g}", f"{j.rho['rho_f']:.4g}",
+                     f"{j.rho['sensor']:.3g}", f"{j.c:.4g}", f"{j.r_bound:.3e}",
+                     f"{j.predicted_bound:.3e}", f"{j.vel_bound:.4g}", f"{j.accel_bound:.4g}",
+                     f"{j.loop_gain:.4g}/{j.loop_gain_ceiling:g}"))
+    widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
+    for r in [head, *rows]:
+        lines.append("  ".join(c.rjust(w) if k else c.ljust(w)
+                               for k, (c, w) in enumerate(zip(r, widths))))
+    lines.append("")
+    lines.append("coupling terms over the joint-limit box: certified [lo, hi] (sampled [lo, hi])")
+    for j in report.joints:
+        for p in j.pairs:
+            lines.append(f"  z_m{j.name}^T z_{p.lower[0]}: [{_f(p.certified[0]):+.4f}, "
+                         f"{_f(p.certified[1]):+.4f}] ({_f(p.sampled[0]):+.4f}, {_f(p.sampled[1]):+.4f})"
+                         + (f"  alignment error [{_f(p.alignment_error[0]):+.2e}, "
+                            f"{_f(p.alignment_error[1]):+.2e}]"
+                            if max(map(abs, p.alignment_error)) > 0 else ""))
+        for t in j.triples:
+            lines.append(f"  z_m{j.name}^T (z_{t.lower[0]} x z_{t.lower[1]}): "
+                         f"[{_f(t.certified[0]):+.4f}, {_f(t.certified[1]):+.4f}] "
+                         f"({_f(t.sampled[0]):+.4f}, {_f(t.sampled[1]):+.4f})")
+    notes = [f"  {j.name}: {n}" for j in report.joints for n in j.notes]
+    if notes:
+        lines += ["", "notes:", *notes]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,92 @@
+"""Joint friction, eq. (4), its regressor, eq. (13), and the bound on what the regressor misses.
+
+Motor-side friction as a function of the joint velocity ``qd`` [rad/s]::
+
+    f = (f_c + f_s exp(-f_tau qd^2)) sgn(qd) + b qd + f_q(q, qd),      sgn(0) = 0
+
+The controller compensates the nominal model (hat values) and adapts along the regressor, the
+gradient of f in (b, f_c, f_s, f_tau) at the nominal values::
+
+    Y(qd) = [qd, sgn(qd), exp(-hat f_tau qd^2) sgn(qd), -hat f_s qd^2 exp(-hat f_tau qd^2) sgn(qd)]
+
+f is linear in b, f_c, f_s but not in f_tau, so ``f(F) = f(hat F) + Y (F - hat F) + R(F, qd)``
+with a remainder R that the paper covers with nothing. :func:`linearisation_remainder_bound`
+bounds it over the parameter box and all velocities; the bounds add it to rho_f.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .catalog import FrictionParams, FrictionSpec
+
+
+def friction(qd, b, f_c, f_s, f_tau, f_q=0.0):
+    """Eq. (4): motor-side friction torque [N m] at joint velocity ``qd`` [rad/s]."""
+    qd = np.asarray(qd, float)
+    return (f_c + f_s * np.exp(-f_tau * qd * qd)) * np.sign(qd) + b * qd + f_q
+
+
+def nominal_friction(qd, nominal: FrictionParams):
+    """The controller's model of friction, eq. (16): hat values, no f_q [N m]."""
+    return friction(qd, nominal.b, nominal.f_c, nominal.f_s, nominal.f_tau)
+
+
+def regressor(qd, nominal: FrictionParams) -> np.ndarray:
+    """Y(qd), eq. (13): (..., 4) gradient of eq. (4) in (b, f_c, f_s, f_tau) at the nominal."""
+    qd = np.asarray(qd, float)
+    sg = np.sign(qd)
+    ex = np.exp(-nominal.f_tau * qd * qd)
+    return np.stack([qd, sg, ex * sg, -nominal.f_s * qd * qd * ex * sg], axis=-1)
+
+
+def regressor_bounds(nominal: FrictionParams, qd_max: float) -> np.ndarray:
+    """(4,) max |Y_n| for |qd| <= qd_max: qd_max, 1, 1, hat f_s / (e hat f_tau) (or less)."""
+    v2_peak = 1.0 / nominal.f_tau if nominal.f_tau > 0 else math.inf
+    v2 = min(qd_max * qd_max, v2_peak)
+    y4 = nominal.f_s * v2 * math.exp(-nominal.f_tau * v2)
+    return np.array([qd_max, 1.0, 1.0, y4])
+
+
+def parameter_split(spec: FrictionSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Decompose tilde F = hat F - F (eq. 14-15) over the datasheet box.
+
+    Returns:
+        (F_c, rho, F_max), each (4,): the constant part hat F - mid (what the adaptive law
+        learns), the bound rho_n on the variable part (the half-width of the range), and the
+        largest |tilde F_n| anywhere in the box (the adaptive estimate's projection bound).
+    """
+    nominal, low, high = spec.nominal.as_array(), spec.low.as_array(), spec.high.as_array()
+    mid = 0.5 * (low + high)
+    rho = 0.5 * (high - low)
+    F_max = np.maximum(np.abs(nominal - low), np.abs(nominal - high))
+    return nominal - mid, rho, F_max
+
+
+def linearisation_remainder_bound(spec: FrictionSpec, n_v: int = 4001, n_tau: int = 201) -> float:
+    """sup |R| [N m]: the part of eq. (4) that hat f + Y (F - hat F) misses, over the box and all qd.
+
+    ``R = f_s (exp(-f_tau v^2) - exp(-hf_tau v^2)) + hf_s v^2 exp(-hf_tau v^2) (f_tau - hf_tau)``
+    (b and f_c enter linearly). R is linear in f_s, so the ends of its range suffice; over v^2 and
+    f_tau it is evaluated on a grid (v^2 up to where every exponential has decayed below 1e-12)
+    and a Lipschitz margin for the grid spacing is added, so the value is an upper bound.
+    """
+    hs, ht = spec.nominal.f_s, spec.nominal.f_tau
+    t_lo, t_hi = spec.low.f_tau, spec.high.f_tau
+    s_vals = np.array([spec.low.f_s, spec.high.f_s])
+    t_min = max(min(t_lo, ht), 1e-12)
+    w_max = 28.0 / t_min  # exp(-t_min w) < 1e-12 beyond
+    w = np.linspace(0.0, w_max, n_v)[:, None, None]
+    t = np.linspace(t_lo, t_hi, n_tau)[None, :, None]
+    s = s_vals[None, None, :]
+    R = s * (np.exp(-t * w) - np.exp(-ht * w)) + hs * w * np.exp(-ht * w) * (t - ht)
+    peak = float(np.abs(R).max())
+    # |dR/dw| and |dR/dt| bounds on the box give the margin for half a grid step in each.
+    dw = w_max / (n_v - 1)
+    dt = (t_hi - t_lo) / max(n_tau - 1, 1)
+    s_abs = float(np.abs(s_vals).max())
+    dR_dw = s_abs * (t_hi + ht) + hs * (1.0 + ht * w_max) * max(abs(t_hi - ht), abs(t_lo - ht))
+    dR_dt = s_abs * (1.0 / (math.e * t_min)) + hs * (1.0 / (math.e * ht) if ht > 0 else w_max)
+    return peak + 0.5 * (dR_dw * dw + dR_dt * dt)
