@@ -442,9 +442,8 @@ def rotation_z_to(axis: np.ndarray) -> np.ndarray:
     z = np.array([0.0, 0.0, 1.0])
     a = axis / np.linalg.norm(axis)
     c = float(z @ a)
-    if c > 1 - 1e-15:
-        return np.eye(3)
-    if c < -1 + 1e-15:
-        return np.diag([1.0, -1.0, -1.0])
     k = np.cross(z, a)
-    return axis_angle_to_matrix(k, math.atan2(np.linalg.norm(k), c))
+    s = float(np.linalg.norm(k))
+    if s == 0.0:  # along z exactly; a tolerance here would drop tilts below ~1e-8 rad
+        return np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
+    return axis_angle_to_matrix(k, math.atan2(s, c))
