@@ -160,8 +160,9 @@ def property1(robot: RobotModel, samples: int = 20000, seed: int = 0, budget: in
     actual = certified_ranges(chain, lo, hi, "actual", budget)
     nominal = certified_ranges(chain, lo, hi, "nominal", budget)
     error = certified_ranges(chain, lo, hi, "error", budget)
-    rng = np.random.default_rng(seed)
-    q = rng.uniform(lo, hi, size=(samples, robot.n))
+    # One stream per joint, so that adding a module on top leaves the samples below unchanged.
+    q = np.column_stack([np.random.default_rng((seed, j)).uniform(lo[j], hi[j], samples)
+                         for j in range(robot.n)])
     terms = coupling_terms(chain, q)
     dot_s = np.c_[terms.dot.min(axis=0), terms.dot.max(axis=0)] if terms.dot.size else \
         np.zeros((0, 2))

@@ -16,6 +16,7 @@ bounds it over the parameter box and all velocities; the bounds add it to rho_f.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -65,7 +66,8 @@ def parameter_split(spec: FrictionSpec) -> tuple[np.ndarray, np.ndarray, np.ndar
     return nominal - mid, rho, F_max
 
 
-def linearisation_remainder_bound(spec: FrictionSpec, n_v: int = 4001, n_tau: int = 201) -> float:
+@functools.lru_cache(maxsize=256)
+def linearisation_remainder_bound(spec: FrictionSpec, n_v: int = 20001, n_tau: int = 101) -> float:
     """sup |R| [N m]: the part of eq. (4) that hat f + Y (F - hat F) misses, over the box and all qd.
 
     ``R = f_s (exp(-f_tau v^2) - exp(-hf_tau v^2)) + hf_s v^2 exp(-hf_tau v^2) (f_tau - hf_tau)``
@@ -87,6 +89,8 @@ def linearisation_remainder_bound(spec: FrictionSpec, n_v: int = 4001, n_tau: in
     dw = w_max / (n_v - 1)
     dt = (t_hi - t_lo) / max(n_tau - 1, 1)
     s_abs = float(np.abs(s_vals).max())
-    dR_dw = s_abs * (t_hi + ht) + hs * (1.0 + ht * w_max) * max(abs(t_hi - ht), abs(t_lo - ht))
-    dR_dt = s_abs * (1.0 / (math.e * t_min)) + hs * (1.0 / (math.e * ht) if ht > 0 else w_max)
+    # dR/dw = -s t e^{-t w} + s ht e^{-ht w} + hs (t - ht) e^{-ht w} (1 - ht w), |e^-x (1-x)| <= 1
+    dR_dw = s_abs * (t_hi + ht) + hs * max(abs(t_hi - ht), abs(t_lo - ht))
+    # dR/dt = -s w e^{-t w} + hs w e^{-ht w}, and w e^{-t w} <= 1 / (e t)
+    dR_dt = s_abs / (math.e * t_min) + (hs / (math.e * ht) if ht > 0 else hs * w_max)
     return peak + 0.5 * (dR_dw * dw + dR_dt * dt)

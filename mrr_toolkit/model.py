@@ -145,6 +145,22 @@ class RobotModel:
         return pin.nonLinearEffects(self.model, self.data, np.asarray(q, float),
                                     np.asarray(qd, float)).copy()
 
+    def coriolis_matrix(self, q, qd) -> np.ndarray:
+        """C(q, qd) (n, n) with C qd + g = h and M_dot - 2 C skew-symmetric.
+
+        Computed as ``G^T C_full G`` on the expanded model (G maps joint velocities to joint and
+        rotor velocities). Pinocchio 4.1's ``computeCoriolisMatrix`` on the mimic model is not
+        used: there C qd differs from the bias forces (a test keeps watch on that).
+        """
+        import pinocchio as pin  # noqa: PLC0415
+
+        qf, vf, _ = self.expand(q, qd, np.zeros(self.n))
+        C_full = pin.computeCoriolisMatrix(self.model_full, self.data_full, qf, vf)
+        G = np.zeros((self.model_full.nv, self.n))
+        G[self._link_v, np.arange(self.n)] = 1.0
+        G[self._rotor_v, np.arange(self.n)] = self.gear
+        return G.T @ C_full @ G
+
     def forward_dynamics(self, q, qd, tau_joint) -> np.ndarray:
         """qdd (n,) [rad/s^2] from joint-side generalized forces ``tau_joint`` (n,) [N m]."""
         M = self.mass_matrix(q)

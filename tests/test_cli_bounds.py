@@ -1,0 +1,91 @@
+"""`mrr-config bounds` through the real entry points: table, JSON contract, bad input."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from mrr_config import main
+from conftest import robot_data, run_script, write_yaml
+
+JOINT_KEYS = {"name", "M", "coupling", "accel_bound", "vel_bound", "rho", "gains",
+              "predicted_bound"}
+
+
+def test_default_robot_table_and_json(tmp_path, capsys):
+    out = tmp_path / "bounds.json"
+    assert main(["bounds", "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "paper_planar3" in text and "Property 1 holds" in text
+    for name in ("j1", "j2", "j3"):
+        assert f"\n{name} " in text
+    data = json.loads(out.read_text())
+    assert data["robot"] == "paper_planar3"
+    assert [j["name"] for j in data["joints"]] == ["j1", "j2", "j3"]
+    assert [j["M"] for j in data["joints"]] == pytest.approx([40.0, 20.0, 10.0])
+    for j in data["joints"]:
+        assert JOINT_KEYS <= set(j)
+        assert j["predicted_bound"] > 0 and j["gains"]["lambda"] == 100.0
+        for term in j["coupling"]["dot"]:
+            assert term["certified"] == [1.0, 1.0]
+        for term in j["coupling"]["triple"]:
+            assert term["certified"] == [0.0, 0.0]
+        # the predicted bound printed in the table is the JSON's
+        assert f"{j['predicted_bound']:.3e}" in text
+
+
+def test_bounds_of_a_built_urdf_equal_those_of_its_config(tmp_path, capsys):
+    urdf = tmp_path / "arm.urdf"
+    assert main(["build", "spatial_arm6", "-o", str(urdf)]) == 0
+    a, b = tmp_path / "a.json", tmp_path / "b.json"
+    assert main(["bounds", "spatial_arm6", "--target-error", "1e-3", "--json", str(a)]) == 0
+    assert main(["bounds", str(urdf), "--target-error", "1e-3", "--json", str(b)]) == 0
+    capsys.readouterr()
+    assert json.loads(a.read_text())["joints"] == json.loads(b.read_text())["joints"]
+
+
+def _one_line_error(run, *needles):
+    assert run.code == 2, run.err
+    lines = run.err.strip().splitlines()
+    assert len(lines) == 1, run.err
+    assert "Traceback" not in run.err
+    for needle in needles:
+        assert needle in lines[0], lines[0]
+
+
+def test_unreachable_target_accuracy(tmp_path):
+    out = tmp_path / "b.json"
+    run = run_script(["bounds", "spatial_arm6", "--target-error", "1e-7", "--json", str(out)])
+    _one_line_error(run, "joint j1", "1e-07")
+    assert not out.exists()
+
+
+def test_zero_sample_rate(tmp_path):
+    _one_line_error(run_script(["bounds", "--rate", "0"]), "--rate", "> 0")
+
+
+def test_auto_without_target():
+    _one_line_error(run_script(["bounds", "--preset", "auto"]), "--target-error")
+
+
+def test_urdf_without_rotor_data(tmp_path):
+    plain = tmp_path / "plain.urdf"
+    plain.write_text('<?xml version="1.0"?>\n<robot name="r"><link name="a"/></robot>\n')
+    _one_line_error(run_script(["bounds", str(plain)]), str(plain), "rotor")
+
+
+def test_inverted_friction_range_in_an_override(tmp_path):
+    data = robot_data("paper_planar3")
+    data["modules"][2]["overrides"] = {"friction": {"range": {"f_c": [4.2, 2.8]}}}
+    cfg = write_yaml(tmp_path / "bad.yaml", data)
+    _one_line_error(run_script(["bounds", str(cfg)]), str(cfg),
+                    "modules[2].overrides.friction.range.f_c", "inverted")
+
+
+def test_existing_json_is_left_alone_on_error(tmp_path):
+    out = tmp_path / "b.json"
+    out.write_text("keep me")
+    run = run_script(["bounds", "--rate", "-1", "--json", str(out)])
+    assert run.code == 2
+    assert out.read_text() == "keep me"
