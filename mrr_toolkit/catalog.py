@@ -292,7 +292,8 @@ def _parse_joint(name: str, description: str, f: Fields) -> JointModule:
                     f"= {inertia / 2:g} kg m^2 (a thin disc has exactly half)")
         rf.fail("inertia", inertia,
                 f"violates the triangle inequality of an inertia tensor: must be <= "
-                f"2 * inertia_transverse = {2 * transverse:g} kg m^2 (a thin disc has exactly that)")
+                f"2 * inertia_transverse = {2 * transverse:g} kg m^2 (a thin disc has exactly "
+                f"that)")
     rotor = RotorSpec(
         inertia=inertia,
         inertia_transverse=transverse,

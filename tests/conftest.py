@@ -43,7 +43,8 @@ def write_yaml(path: Path, data) -> Path:
 
 def mrr_config_exe() -> str:
     """The ``mrr-config`` console script of the interpreter running the tests."""
-    candidate = Path(sys.executable).parent / ("mrr-config.exe" if os.name == "nt" else "mrr-config")
+    name = "mrr-config.exe" if os.name == "nt" else "mrr-config"
+    candidate = Path(sys.executable).parent / name
     if candidate.is_file():
         return str(candidate)
     found = shutil.which("mrr-config")
