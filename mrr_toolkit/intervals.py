@@ -112,8 +112,15 @@ def enclose_pair(chain: ChainConstants, i: int, j: int, lo, hi, rotor_vec, budge
     blo, bhi = _grid(np.asarray(lo, float), np.asarray(hi, float), dims, budget)
     vlo, vhi = _to_housing(chain, j, i, rotor_vec, blo, bhi, skip_first=True)
     tlo, thi = _lin(chain.axis[j][None, :], vlo, vhi)
-    return float(max(tlo.min(), -1.0) if np.allclose(np.linalg.norm(rotor_vec), 1) else tlo.min()), \
-        float(min(thi.max(), 1.0) if np.allclose(np.linalg.norm(rotor_vec), 1) else thi.max())
+    return _hull(tlo, thi, rotor_vec)
+
+
+def _hull(tlo, thi, rotor_vec) -> tuple[float, float]:
+    """Hull of the sub-box enclosures; a product of unit vectors is also within [-1, 1]."""
+    lo, hi = float(tlo.min()), float(thi.max())
+    if abs(np.linalg.norm(rotor_vec) - 1.0) < 1e-12:
+        lo, hi = max(lo, -1.0), min(hi, 1.0)
+    return lo, hi
 
 
 def enclose_triple(chain: ChainConstants, i: int, k: int, j: int, lo, hi, rotor_vec,
@@ -127,9 +134,7 @@ def enclose_triple(chain: ChainConstants, i: int, k: int, j: int, lo, hi, rotor_
     clo, chi = _lin(A, zk_lo, zk_hi)
     vlo, vhi = _to_housing(chain, j, i, rotor_vec, blo, bhi, skip_first=False)
     tlo, thi = _dot_interval(vlo, vhi, clo, chi)
-    unit = np.allclose(np.linalg.norm(rotor_vec), 1)
-    return (float(max(tlo.min(), -1.0)) if unit else float(tlo.min()),
-            float(min(thi.max(), 1.0)) if unit else float(thi.max()))
+    return _hull(tlo, thi, rotor_vec)
 
 
 def certified_ranges(chain: ChainConstants, lo, hi, rotor: str = "actual", budget: int = 4096):
