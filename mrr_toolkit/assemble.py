@@ -153,6 +153,7 @@ def _append_metadata(doc, config: RobotConfig) -> None:
     meta = doc.createElement("mrr_toolkit")
     meta.setAttribute("robot", config.name)
     meta.setAttribute("version", __version__)
+    meta.setAttribute("gravity", _vec(config.gravity))
     for m in config.joint_modules:
         element = doc.createElement("module")
         element.setAttribute("data", _datasheet_json(m))

@@ -148,3 +148,21 @@ def test_pinocchio_coriolis_matrix_on_mimic_models_is_still_inconsistent():
     zero = np.zeros(robot.n)
     gravity = pin.rnea(robot.model, robot.data, q, zero, zero).copy()
     assert np.abs(C @ qd + gravity - robot.bias(q, qd)).max() > 1e-6
+
+
+def test_urdf_carries_the_configuration_gravity(tmp_path):
+    from mrr_toolkit.assemble import build_urdf
+    from mrr_toolkit.catalog import load_catalog
+    from mrr_toolkit.config import parse_config
+
+    from conftest import robot_data
+
+    data = robot_data("spatial_arm6")
+    data["gravity"] = [0.0, -9.81, 0.0]  # mounted on a wall
+    config = parse_config(data, "wall.yaml", load_catalog())
+    path = tmp_path / "wall.urdf"
+    path.write_text(build_urdf(config), encoding="utf-8")
+    model = RobotModel.from_urdf(path)
+    np.testing.assert_array_equal(model.model.gravity.linear, [0.0, -9.81, 0.0])
+    q, qd, qdd = _random_state(model, 2)
+    np.testing.assert_allclose(model.bias(q, qd), RobotModel.from_config(config).bias(q, qd))
