@@ -5,14 +5,15 @@ The scene, under Meshcat's root ``/meshcat``:
 * ``robot/visuals/<geometry>``: the URDF's visual cylinders in their URDF material colours, from
   Pinocchio's visual geometry model (``pinocchio.visualize.MeshcatVisualizer``);
 * ``joint axes/<joint>``: one arrow per joint module along its joint axis ``z_j``, from the joint's
-  origin (thick, green);
+  origin (thick, green), with the joint's name beyond the tips of the arrows;
 * ``rotor axes/<joint>``: one arrow per joint module along its rotor axis ``z_mi``, from the rotor's
   origin (thinner, longer, magenta, so that it shows past the tip of the joint arrow it overlaps).
 
 A rotor mounted off its designed axis by an angle ``alpha`` is drawn tilted by
 ``exaggeration * alpha`` (about the same tilt axis), so that a misalignment of a degree, invisible at
 true scale, can be seen; ``exaggeration = 1`` draws the true axis. The page carries a legend naming
-the colours and the exaggeration in use.
+the colours and the exaggeration in use; the parts of an arrow hidden inside the robot show faintly
+through it. Meshcat's control panel (Open Controls > Scene > meshcat) toggles each group.
 
 Run files
 ---------
@@ -266,6 +267,9 @@ def _write_bytes_atomic(path: Path, data: bytes) -> None:
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the usual mode
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -355,17 +359,24 @@ class ArrowStyle:
     Attributes:
         joint_length, rotor_length: arrow lengths, head included.
         joint_radius, rotor_radius: shaft radii.
+        label_size: side of the square holding a joint's name, beyond the arrows' tips.
     """
 
     joint_length: float
     rotor_length: float
     joint_radius: float
     rotor_radius: float
+    label_size: float
+
+    def label_height(self) -> float:
+        """Where a joint's name sits on its joint axis, from the joint's origin [m]."""
+        return self.rotor_length + 0.12 * self.joint_length
 
     @classmethod
     def for_robot(cls, robot) -> ArrowStyle:
         """Joint arrows a fifth of the robot's reach at q = 0 (less for many joints, at least three
-        link radii), rotor arrows 1.6 times as long and about half as thick."""
+        link radii), rotor arrows 1.6 times as long and about half as thick, labels 6 % of the
+        reach."""
         import pinocchio as pin  # noqa: PLC0415
 
         data = robot.model.createData()
@@ -375,7 +386,7 @@ class ArrowStyle:
         link_radius = max(max(m.geometry.radius for m in robot.modules), 0.01)
         length = max(0.2 * reach / max(1.0, math.sqrt(robot.n / 3)), 3.0 * link_radius)
         radius = length / 45
-        return cls(length, 1.6 * length, radius, 0.55 * radius)
+        return cls(length, 1.6 * length, radius, 0.55 * radius, 0.06 * reach)
 
 
 # --------------------------------------------------------------------------------------- drawing
@@ -442,6 +453,44 @@ def _ordered_mesh_class():
     return OrderedMesh
 
 
+@functools.cache
+def _label_class():
+    import meshcat.geometry as mg  # noqa: PLC0415
+
+    class SpriteMaterial(mg.GenericMaterial):
+        _type = "SpriteMaterial"
+
+    class Scaled(mg.Box):
+        """A placeholder geometry (sprites have none) carrying the sprite's size as a scale."""
+
+        def __init__(self, size: float):
+            super().__init__([1.0, 1.0, 1.0])
+            self.size = size
+
+        def intrinsic_transform(self):
+            return np.diag([self.size, self.size, self.size, 1.0])
+
+    class Label(mg.Object):
+        """A text that always faces the camera and is drawn over everything (a three.js sprite
+        with Meshcat's "_text" canvas texture: black text centred in a square)."""
+
+        _type = "Sprite"
+
+        def __init__(self, text: str, size: float):
+            texture = mg.GenericTexture({"type": "_text", "text": text, "font_size": 110,
+                                         "font_face": "sans-serif"})
+            material = SpriteMaterial(map=texture, transparent=True, depthTest=False,
+                                      depthWrite=False)
+            super().__init__(Scaled(size), material)
+
+        def lower(self):
+            data = super().lower()
+            data["object"]["renderOrder"] = 3
+            return data
+
+    return Label
+
+
 @dataclass(frozen=True)
 class RobotScene:
     """What :func:`show_robot` drew, to move it later (animation) or describe it (legend).
@@ -487,6 +536,9 @@ def show_robot(vis, robot, q=None, exaggeration: float = DEFAULT_EXAGGERATION,
     for name in robot.joint_names:
         _draw_arrow(vis[JOINT_AXES_NODE][name], style.joint_length, style.joint_radius,
                     JOINT_AXIS_COLOR)
+        label = vis[JOINT_AXES_NODE][name]["label"]
+        label.set_object(_label_class()(name, style.label_size))
+        label.set_transform(_pose([0.0, 0.0, style.label_height()], [0.0, 0.0, 1.0]))
         _draw_arrow(vis[ROTOR_AXES_NODE][name], style.rotor_length, style.rotor_radius,
                     ROTOR_AXIS_COLOR)
     _place_arrows(vis, robot, arrows)
@@ -528,6 +580,8 @@ def _scene_points(robot, qs: np.ndarray, style: ArrowStyle) -> np.ndarray:
         a = axis_arrows(robot, q, 1.0)
         points.extend(a.joint_origin + style.joint_length * a.joint_axis)
         points.extend(a.rotor_origin + style.rotor_length * a.rotor_axis)
+        points.extend(a.joint_origin + (style.label_height() + style.label_size / 4)
+                      * a.joint_axis)
     return np.array(points)
 
 

@@ -324,6 +324,9 @@ def test_view_command_exports_one_page_and_returns(robots, tmp_path, capsys):
     assert page.count("<script") == 2 and "<script src" not in page  # everything inline
     assert 'id="mrr-legend"' in page and "paper_planar3" in page
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.npz", "view.html"]
+    umask = os.umask(0)
+    os.umask(umask)
+    assert out.stat().st_mode & 0o777 == 0o666 & ~umask
 
 
 def test_view_command_checks_the_run_before_serving(robots, tmp_path):
