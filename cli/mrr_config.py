@@ -62,6 +62,15 @@ def build_parser() -> argparse.ArgumentParser:
                    help="wanted ultimate bound on |e| [rad] (implies --preset auto)")
     p.add_argument("--rate", type=float, default=1000.0, metavar="HZ",
                    help="control rate [Hz], which caps the gains (default 1000)")
+
+    p = sub.add_parser("view", help="show the robot, its joint and rotor axes in Meshcat",
+                       description="Show the robot in Meshcat in the browser, with every joint "
+                                   "axis and rotor axis drawn; play a saved run; export one "
+                                   "self-contained HTML page.")
+    _add_config(p)
+    from mrr_toolkit.view import add_view_arguments
+
+    add_view_arguments(p)
     return parser
 
 
@@ -97,8 +106,14 @@ def _cmd_bounds(args) -> int:
     return EXIT_OK
 
 
+def _cmd_view(args) -> int:
+    from mrr_toolkit.view import view_command
+
+    return view_command(args.config, args.catalog, args.run, args.export, args.no_open, args.port)
+
+
 _COMMANDS = {"build": _cmd_build, "modules": _cmd_modules, "robots": _cmd_robots,
-             "bounds": _cmd_bounds}
+             "bounds": _cmd_bounds, "view": _cmd_view}
 
 
 def main(argv: list[str] | None = None) -> int:
