@@ -63,6 +63,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--rate", type=float, default=1000.0, metavar="HZ",
                    help="control rate [Hz], which caps the gains (default 1000)")
 
+    p = sub.add_parser("verify", help="simulate the distributed controller and check its bounds",
+                       description="Run every module's controller on the exact plant with "
+                                   "friction and torque-sensor models, and check the run against "
+                                   "the predicted bounds. Exit 0 pass, 1 fail, 2 bad input. "
+                                   "With no option, the default robot reproduces the paper's "
+                                   "section 4.")
+    _add_config(p)
+    from mrr_toolkit.verify_command import add_verify_arguments
+
+    add_verify_arguments(p)
+
     p = sub.add_parser("view", help="show the robot, its joint and rotor axes in Meshcat",
                        description="Show the robot in Meshcat in the browser, with every joint "
                                    "axis and rotor axis drawn; play a saved run; export one "
@@ -106,6 +117,27 @@ def _cmd_bounds(args) -> int:
     return EXIT_OK
 
 
+def _cmd_verify(args) -> int:
+    from mrr_toolkit.verify_command import format_verdict, verify_command
+
+    verdict, run = verify_command(args.config, args.catalog, args)
+    sys.stdout.write(format_verdict(verdict))
+    if args.view:
+        sys.stdout.flush()
+        from mrr_toolkit.view import view_command
+
+        run_path = args.save
+        if run_path is None:
+            import tempfile
+
+            from mrr_toolkit.verify_command import save_run
+
+            run_path = tempfile.mkstemp(prefix="mrr-run-", suffix=".npz")[1]
+            save_run(run_path, run)
+        view_command(args.config, args.catalog, run_path, None, args.no_open, args.port)
+    return EXIT_OK if verdict.passed else EXIT_FAILED
+
+
 def _cmd_view(args) -> int:
     from mrr_toolkit.view import view_command
 
@@ -113,7 +145,7 @@ def _cmd_view(args) -> int:
 
 
 _COMMANDS = {"build": _cmd_build, "modules": _cmd_modules, "robots": _cmd_robots,
-             "bounds": _cmd_bounds, "view": _cmd_view}
+             "bounds": _cmd_bounds, "verify": _cmd_verify, "view": _cmd_view}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -24,7 +24,6 @@ import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from types import MappingProxyType
 
 from .catalog import (Catalog, Datasheet, Frame, Inertial, Kind, check_inertia, load_catalog,
                       parse_datasheet, parse_frame)
@@ -38,6 +37,32 @@ _MODULE_FIELDS = ("type", "id", "mount", "overrides")
 # or joints one name, which no URDF parser accepts.
 _RESERVED_SUFFIXES = ("_housing", "_rotor", "_link", "_flange", "_mount", "_fixed", "_joint")
 _RESERVED_IDS = ("payload", "universe")
+
+
+class _FrozenMapping(Mapping):
+    """A read-only mapping that pickles (``MappingProxyType`` does not), so that configurations
+    travel to worker processes."""
+
+    def __init__(self, data: Mapping):
+        self._data = dict(data)
+
+    def __getitem__(self, key):
+        return self._data[key]
+
+    def __iter__(self):
+        return iter(self._data)
+
+    def __len__(self) -> int:
+        return len(self._data)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self._data!r})"
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, Mapping) and dict(self) == dict(other)
+
+    def __hash__(self) -> int:
+        return hash(tuple(sorted(map(repr, self._data.items()))))
 
 
 @dataclass(frozen=True)
@@ -162,7 +187,7 @@ def parse_config(data: Mapping, source: str, catalog: Catalog) -> RobotConfig:
         top.fail("scenario", scenario, "expected a mapping of scenario options")
     top.finish(_TOP_FIELDS)
     return RobotConfig(name, description, gravity, tuple(modules), payload,
-                       MappingProxyType(dict(scenario)), source)
+                       _FrozenMapping(scenario), source)
 
 
 def _types_of(catalog: Catalog, kind: Kind) -> list[str]:

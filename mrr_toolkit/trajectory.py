@@ -1,13 +1,16 @@
-"""Reference trajectories and the bounds on their velocity and acceleration.
+"""Reference trajectories, with exact bounds on their velocity and acceleration.
 
-Property 2 needs, for every joint, bounds on the reference's own velocity and acceleration; each
-trajectory here states them exactly.
+Property 2 needs, for every joint, bounds on the reference's own velocity [rad/s] and
+acceleration [rad/s^2]; each trajectory states them exactly (``qd_max``, ``qdd_max``).
+``evaluate(t)`` gives (q_d, qd_d, qdd_d) at times ``t`` [s].
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+
+import numpy as np
 
 
 @dataclass(frozen=True)
@@ -26,15 +29,67 @@ class CosineReference:
 
     @property
     def qd_max(self) -> float:
-        """max |qd_d| [rad/s]."""
         return abs(self.amplitude) * self.omega
 
     @property
     def qdd_max(self) -> float:
-        """max |qdd_d| [rad/s^2]."""
         return abs(self.amplitude) * self.omega ** 2
 
+    def evaluate(self, t):
+        t = np.asarray(t, float)
+        a, w = self.amplitude, self.omega
+        return (self.offset + a * (1 - np.cos(w * t)), a * w * np.sin(w * t),
+                a * w * w * np.cos(w * t))
+
+
+@dataclass(frozen=True)
+class QuinticReference:
+    """Point to point from ``start`` to ``goal`` [rad] in ``duration`` [s], rest to rest, after
+    ``delay`` [s]; then held."""
+
+    start: float = 0.0
+    goal: float = 1.0
+    duration: float = 3.0
+    delay: float = 0.0
+
     @property
-    def q_range(self) -> tuple[float, float]:
-        a, b = self.offset, self.offset + 2 * self.amplitude
-        return (min(a, b), max(a, b))
+    def qd_max(self) -> float:
+        return 1.875 * abs(self.goal - self.start) / self.duration
+
+    @property
+    def qdd_max(self) -> float:
+        return 10.0 / math.sqrt(3.0) * abs(self.goal - self.start) / self.duration ** 2
+
+    def evaluate(self, t):
+        t = np.asarray(t, float)
+        s = np.clip((t - self.delay) / self.duration, 0.0, 1.0)
+        d = self.goal - self.start
+        inside = (t >= self.delay) & (t <= self.delay + self.duration)
+        q = self.start + d * (10 * s ** 3 - 15 * s ** 4 + 6 * s ** 5)
+        qd = np.where(inside, d * (30 * s ** 2 - 60 * s ** 3 + 30 * s ** 4) / self.duration, 0.0)
+        qdd = np.where(inside, d * (60 * s - 180 * s ** 2 + 120 * s ** 3) / self.duration ** 2,
+                       0.0)
+        return q, qd, qdd
+
+
+@dataclass(frozen=True)
+class SineReference:
+    """q_d = offset + amplitude sin(omega t)."""
+
+    amplitude: float = 0.5
+    omega: float = 1.0
+    offset: float = 0.0
+
+    @property
+    def qd_max(self) -> float:
+        return abs(self.amplitude) * self.omega
+
+    @property
+    def qdd_max(self) -> float:
+        return abs(self.amplitude) * self.omega ** 2
+
+    def evaluate(self, t):
+        t = np.asarray(t, float)
+        a, w = self.amplitude, self.omega
+        return (self.offset + a * np.sin(w * t), a * w * np.cos(w * t),
+                -a * w * w * np.sin(w * t))

@@ -11,3 +11,12 @@ modules:
     id: j2
   - type: paper_joint_3
     id: j3
+scenario:
+  # Section 4: the gains of eq. (38), q_d = 1 - cos(pi t / 3) on every joint for 18 s, the
+  # friction b = 1.5 + 0.3 sin(10 q), ..., f_q = 0.5 sin(3 q) (built from the datasheet ranges),
+  # ideal torque sensors, a 1 kHz controller.
+  duration: 18.0
+  rate: 1000.0
+  gains: {preset: paper}
+  trajectory: {type: cosine, amplitude: 1.0, omega: 1.0471975511965976, offset: 0.0}
+  friction: {law: datasheet, range_scale: 1.0, freq: 10.0, fq_freq: 3.0}

@@ -35,3 +35,9 @@ payload:
   mass: 0.5
   com: [0.04, 0.0, 0.0]
   inertia: {ixx: 0.0002, iyy: 0.0002, izz: 0.0002}
+scenario:
+  # The paper's gains are sized for its heavy rotors (M_i = 10-40 kg m^2); these modules have
+  # M_i = 0.0015-0.048 kg m^2, so their gains are derived from a tracking target instead.
+  gains: {preset: auto, target_error: 1.0e-3}
+  trajectory: {type: cosine, amplitude: 1.0, omega: 1.0471975511965976}
+  duration: 18.0

@@ -1,0 +1,249 @@
+"""Simulation scenarios: what to run a robot through, from the ``scenario:`` section of its
+configuration with command-line overrides on top.
+
+```yaml
+scenario:
+  duration: 18.0            # [s]
+  rate: 1000.0              # control rate [Hz]
+  substeps: 2               # plant steps per control sample
+  variant: paper            # paper | no-sensor | pd
+  gains: {preset: paper}    # or {preset: auto, target_error: 1.0e-3}
+  trajectory: {type: cosine, amplitude: 1.0, omega: 1.0471975511965976, offset: 0.0}
+  #   or {type: quintic, start: 0, goal: 1, duration: 3, delay: 0}, {type: sine, ...};
+  #   a list gives one per joint
+  initial: {q: [0, 0, 0], qd: [0, 0, 0]}   # default: the reference at t = 0
+  friction: {law: datasheet, range_scale: 1.0, freq: 10.0, fq_freq: 3.0}
+  sensor: {ripple: 0.0, nonlinearity: 0.0, delay: 0.0, noise: 0.0, resolution: 0.0,
+           ripple_mode: reading, ripple_per_rev: 1.0, ripple_frequency: 0.0}
+  payload_change: {time: 9.0, mass: 2.0, com: [0.05, 0, 0], inertia: {ixx: .., iyy: .., izz: ..}}
+  seed: 0
+  transient: 0.0            # [s] the bound is checked from this time on
+```
+
+Defaults are the paper's section 4: its gains (eq. 38), its trajectory 1 - cos(pi t / 3) on
+every joint, 18 s, 1 kHz, and its friction law built from each module's datasheet (for the
+paper's modules, exactly ``b = 1.5 + 0.3 sin(10 q)``, ..., ``f_q = 0.5 sin(3 q)``). Sensor
+values given here replace every module's datasheet values; ``range_scale`` widens (or narrows)
+the true friction's variation around the middle of each datasheet range, to test what happens
+outside the datasheet.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+from .catalog import Inertial, check_inertia
+from .commands import load_robot
+from .config import RobotConfig
+from .controller import VARIANTS
+from .errors import ConfigError
+from .schema import Fields
+from .trajectory import CosineReference, QuinticReference, SineReference
+
+_TRAJECTORIES = {"cosine": CosineReference, "quintic": QuinticReference, "sine": SineReference}
+SENSOR_FIELDS = ("ripple", "nonlinearity", "delay", "noise", "resolution")
+_OPTION_NAMES = {("friction", "range_scale"): "--friction-scale",
+                 ("sensor", "ripple_mode"): "--ripple-mode"}
+
+
+@dataclass(frozen=True)
+class PayloadChange:
+    """A payload added to the last link at ``time`` [s]."""
+
+    time: float
+    inertial: Inertial
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A checked scenario for one robot (see the module docstring for every field)."""
+
+    config: RobotConfig
+    duration: float = 18.0
+    rate: float = 1000.0
+    substeps: int = 2
+    variant: str = "paper"
+    preset: str = "paper"
+    target_error: float | None = None
+    trajectories: tuple = ()
+    q0: tuple | None = None
+    qd0: tuple | None = None
+    friction_law: str = "datasheet"
+    range_scale: float = 1.0
+    friction_freq: float = 10.0
+    fq_freq: float = 3.0
+    sensor: Mapping = dataclasses.field(default_factory=dict)
+    ripple_mode: str = "reading"
+    ripple_per_rev: float = 1.0
+    ripple_frequency: float = 0.0
+    payload_change: PayloadChange | None = None
+    seed: int = 0
+    transient: float = 0.0
+
+    def summary(self) -> dict:
+        """The scenario as JSON-ready data (what ``verify --json`` reports)."""
+        return {
+            "duration": self.duration, "rate": self.rate, "substeps": self.substeps,
+            "variant": self.variant, "preset": self.preset, "target_error": self.target_error,
+            "trajectory": [dict(type=_name_of(t), **dataclasses.asdict(t))
+                           for t in self.trajectories],
+            "initial": {"q": None if self.q0 is None else list(self.q0),
+                        "qd": None if self.qd0 is None else list(self.qd0)},
+            "friction": {"law": self.friction_law, "range_scale": self.range_scale,
+                         "freq": self.friction_freq, "fq_freq": self.fq_freq},
+            "sensor": {**dict(self.sensor), "ripple_mode": self.ripple_mode,
+                       "ripple_per_rev": self.ripple_per_rev,
+                       "ripple_frequency": self.ripple_frequency},
+            "payload_change": None if self.payload_change is None else {
+                "time": self.payload_change.time, "mass": self.payload_change.inertial.mass},
+            "seed": self.seed, "transient": self.transient,
+        }
+
+
+def _name_of(traj) -> str:
+    return {v: k for k, v in _TRAJECTORIES.items()}[type(traj)]
+
+
+def _trajectory(f: Fields) -> object:
+    kind = f.string("type", "cosine")
+    if kind not in _TRAJECTORIES:
+        f.fail("type", kind, f"expected one of {', '.join(_TRAJECTORIES)}")
+    cls = _TRAJECTORIES[kind]
+    values = {}
+    for fld in dataclasses.fields(cls):
+        values[fld.name] = f.number(fld.name, fld.default)
+    f.finish()
+    if kind == "quintic" and values["duration"] <= 0:
+        f.fail("duration", values["duration"], "must be > 0 s")
+    if kind in ("cosine", "sine") and values["omega"] < 0:
+        f.fail("omega", values["omega"], "must be >= 0 rad/s")
+    return cls(**values)
+
+
+def parse_scenario(config: RobotConfig, overrides: Mapping | None = None) -> Scenario:
+    """The scenario of ``config`` (its ``scenario:`` mapping) with ``overrides`` on top.
+
+    ``overrides`` uses the same field names (command-line values, already typed); their errors
+    name the command-line option.
+    """
+    data = dict(config.scenario)
+    overrides = {k: v for k, v in dict(overrides or {}).items() if v is not None}
+    nested = {}
+    for key in ("sensor", "friction"):
+        if key in overrides:
+            given = overrides.pop(key)
+            base = data.get(key, {})
+            data[key] = {**(dict(base) if isinstance(base, Mapping) else {}), **given}
+            nested.update({(key, k): _OPTION_NAMES.get((key, k), f"--{key}-{k}")
+                           for k in given})
+    cli = overrides
+    gains_cli = {k: cli.pop(k) for k in ("preset", "target_error") if k in cli}
+    data.update(cli)
+
+    def origin(keys):
+        if keys and keys[0] in cli:
+            return None, "--" + str(keys[0]).replace("_", "-")
+        if len(keys) >= 2 and tuple(keys[:2]) in nested:
+            return None, nested[tuple(keys[:2])]
+        return config.source, ".".join(["scenario", *map(str, keys)])
+
+    f = Fields(data, config.source, "scenario", origin)
+    n = len(config.joint_modules)
+    duration = f.number("duration", 18.0, low=0, low_open=True, unit="s")
+    rate = f.number("rate", 1000.0, low=0, low_open=True, unit="Hz")
+    substeps = f.number("substeps", 2, low=1, high=1000)
+    if substeps != int(substeps):
+        f.fail("substeps", substeps, "must be a whole number of plant steps per sample")
+    variant = f.string("variant", "paper")
+    if variant not in VARIANTS:
+        f.fail("variant", variant, f"expected one of {', '.join(VARIANTS)}")
+    gf = f.sub("gains", {})
+    preset = gf.string("preset", "paper")
+    target = gf.number("target_error", low=0, low_open=True, unit="rad") \
+        if gf.has("target_error") and gf.raw("target_error") is not None else None
+    gf.raw("target_error", None)
+    gf.finish()
+    if "target_error" in gains_cli:
+        target = gains_cli["target_error"]
+        if not (isinstance(target, (int, float)) and math.isfinite(target) and target > 0):
+            raise ConfigError(None, "--target-error", target, "must be a number > 0 rad")
+    if target is not None:
+        preset = "auto"
+    if "preset" in gains_cli:
+        preset = gains_cli["preset"]
+    if preset not in ("paper", "auto"):
+        gf.fail("preset", preset, "expected 'paper' or 'auto'")
+    if preset == "auto" and target is None:
+        if "preset" in gains_cli:
+            raise ConfigError(None, "--preset", "auto", "needs --target-error E [rad]")
+        gf.fail("target_error", None, "the auto preset needs target_error [rad]")
+
+    traj_raw = f.raw("trajectory", {})
+    if isinstance(traj_raw, list):
+        if len(traj_raw) != n:
+            f.fail("trajectory", traj_raw, f"give one trajectory per joint ({n}), or a mapping "
+                                           "for all")
+        trajs = tuple(_trajectory(Fields(t, config.source, f"scenario.trajectory[{k}]"))
+                      for k, t in enumerate(traj_raw))
+    else:
+        trajs = (_trajectory(f.sub("trajectory", {})),) * n
+
+    inf = f.sub("initial", {})
+    q0 = inf.vector("q", n, None) if inf.has("q") else None
+    qd0 = inf.vector("qd", n, None) if inf.has("qd") else None
+    inf.finish()
+
+    ff = f.sub("friction", {})
+    law = ff.string("law", "datasheet")
+    if law != "datasheet":
+        ff.fail("law", law, "expected 'datasheet' (the section 4 law from each datasheet range)")
+    range_scale = ff.number("range_scale", 1.0, low=0)
+    freq = ff.number("freq", 10.0, low=0, unit="1/rad")
+    fq_freq = ff.number("fq_freq", 3.0, low=0, unit="1/rad")
+    ff.finish()
+
+    sf = f.sub("sensor", {})
+    sensor = {}
+    for key in SENSOR_FIELDS:
+        if sf.has(key):
+            high = 1.0 if key in ("ripple", "nonlinearity") else None
+            sensor[key] = sf.number(key, low=0, high=high)
+    ripple_mode = sf.string("ripple_mode", "reading")
+    if ripple_mode not in ("reading", "full_scale"):
+        sf.fail("ripple_mode", ripple_mode, "expected 'reading' or 'full_scale'")
+    per_rev = sf.number("ripple_per_rev", 1.0, low=0)
+    ripple_frequency = sf.number("ripple_frequency", 0.0, low=0, unit="Hz")
+    sf.finish()
+
+    payload = None
+    if f.has("payload_change") and f.raw("payload_change") is not None:
+        pf = f.sub("payload_change")
+        time_ = pf.number("time", low=0, unit="s")
+        mass = pf.number("mass", low=0, low_open=True, unit="kg")
+        com = pf.vector("com", default=[0.0, 0.0, 0.0], unit="m")
+        inf2 = pf.sub("inertia", {"ixx": 1e-4 * mass, "iyy": 1e-4 * mass, "izz": 1e-4 * mass})
+        vals = {k: inf2.number(k, unit="kg m^2") for k in ("ixx", "iyy", "izz")}
+        vals.update({k: inf2.number(k, 0.0) for k in ("ixy", "ixz", "iyz")})
+        inf2.finish()
+        inertial = Inertial(mass, com, **vals)
+        check_inertia(inertial, pf, "inertia")
+        pf.finish()
+        payload = PayloadChange(time_, inertial)
+    seed = f.number("seed", 0, low=0)
+    transient = f.number("transient", 0.0, low=0, unit="s")
+    f.finish()
+    if transient >= duration:
+        raise ConfigError(*origin(("transient",)), transient,
+                          f"must be shorter than the duration {duration:g} s")
+    return Scenario(config, duration, rate, int(substeps), variant, preset, target, trajs, q0,
+                    qd0, law, range_scale, freq, fq_freq, sensor, ripple_mode, per_rev,
+                    ripple_frequency, payload, int(seed), transient)
+
+
+def load_scenario(config: str | None, overrides: Mapping | None = None,
+                  catalog: str | None = None) -> Scenario:
+    """The scenario of a CLI CONFIG argument with ``overrides``."""
+    return parse_scenario(load_robot(config, catalog), overrides)

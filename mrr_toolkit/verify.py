@@ -1,0 +1,270 @@
+"""Verification: simulate the distributed controller and check the run against its bounds.
+
+Checks, each a reason for a ``fail`` verdict:
+
+* divergence (NaN or runaway), with the time and the joint;
+* every joint's max |e| (after ``transient``) against its predicted ultimate bound;
+* the realised |qd| and |qdd| of every joint with joints above it against the Property 2
+  bounds those joints were designed with;
+* motor torques against the motor's limit (a saturated actuator voids the analysis);
+* true sensor torques against the sensor's full scale.
+
+``samples > 0`` repeats the run with true friction drawn within the datasheet ranges (seeded,
+spread over the cores) and reports the worst case per joint: the check that the bounds are sound.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+
+from .bounds import BoundsReport, derive_bounds
+from .controller import DistributedController
+from .model import RobotModel
+from .plant import TrueFriction, paper_friction
+from .scenario import Scenario
+from .sensors import SensorModel
+from .simulate import SimResult, simulate
+
+
+@dataclass
+class Setup:
+    """A scenario made ready to run: model, bounds, controller, plant and sensor models."""
+
+    scenario: Scenario
+    robot: RobotModel
+    bounds: BoundsReport
+    controller: DistributedController
+    friction: tuple
+    sensors: tuple
+
+    def run(self, friction=None, seed=None, progress=None) -> SimResult:
+        import pinocchio as pin  # noqa: PLC0415
+
+        s = self.scenario
+        payload = None
+        if s.payload_change is not None:
+            p = s.payload_change.inertial
+            payload = (s.payload_change.time,
+                       pin.Inertia(p.mass, np.array(p.com), p.inertia_matrix()))
+        self.controller.reset()
+        return simulate(self.robot, self.controller, s.trajectories,
+                        friction if friction is not None else self.friction, self.sensors,
+                        s.duration, s.rate, s.substeps, s.q0, s.qd0,
+                        s.seed if seed is None else seed, payload, progress=progress)
+
+
+def _sensor_models(s: Scenario, robot: RobotModel) -> tuple:
+    out = []
+    for sheet in robot.modules:
+        spec = dataclasses.replace(sheet.sensor, **dict(s.sensor))
+        out.append(SensorModel(spec, s.ripple_mode, s.ripple_per_rev, s.ripple_frequency))
+    return tuple(out)
+
+
+def scenario_friction(s: Scenario, robot: RobotModel) -> tuple:
+    """The true friction of the scenario: the section 4 law from each datasheet range."""
+    out = []
+    for sheet in robot.modules:
+        f = paper_friction(sheet.friction, s.friction_freq, s.fq_freq)
+        out.append(dataclasses.replace(f, amp=tuple(a * s.range_scale for a in f.amp)))
+    return tuple(out)
+
+
+def prepare(s: Scenario, robot: RobotModel | None = None) -> Setup:
+    """Model, bounds and controllers of a scenario (``robot`` reuses an existing model)."""
+    robot = robot if robot is not None else RobotModel.from_config(s.config)
+    references = s.trajectories
+    e0 = [(0.0, 0.0)] * robot.n
+    if s.q0 is not None or s.qd0 is not None:
+        q_ref = [t.evaluate(0.0) for t in references]
+        q0 = s.q0 if s.q0 is not None else [float(r[0]) for r in q_ref]
+        qd0 = s.qd0 if s.qd0 is not None else [float(r[1]) for r in q_ref]
+        e0 = [(q0[i] - float(q_ref[i][0]), qd0[i] - float(q_ref[i][1])) for i in range(robot.n)]
+    bounds = derive_bounds(robot, reference=references, preset=s.preset,
+                           target_error=s.target_error, rate=s.rate, initial_error=e0)
+    controller = DistributedController.design(robot.modules, bounds, s.variant)
+    return Setup(s, robot, bounds, controller, scenario_friction(s, robot),
+                 _sensor_models(s, robot))
+
+
+@dataclass(frozen=True)
+class JointCheck:
+    """The measured worst case of one joint and what it is checked against (SI units)."""
+
+    name: str
+    max_abs_error: float
+    rms_error: float
+    predicted_bound: float
+    max_velocity: float
+    vel_bound: float
+    max_acceleration: float
+    accel_bound: float
+    max_motor_torque: float
+    motor_torque_limit: float
+    max_sensor_torque: float
+    sensor_full_scale: float
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """The outcome of ``verify``: pass or fail, every reason, per joint numbers."""
+
+    robot: str
+    passed: bool
+    reasons: tuple[str, ...]
+    joints: tuple[JointCheck, ...]
+    scenario: dict
+    wall_time_s: float
+    samples: int = 0
+    sim_time_s: float = 0.0
+
+    def as_dict(self) -> dict:
+        return {"robot": self.robot, "verdict": "pass" if self.passed else "fail",
+                "reasons": list(self.reasons), "joints": [j.as_dict() for j in self.joints],
+                "scenario": self.scenario, "samples": self.samples,
+                "wall_time_s": self.wall_time_s, "simulated_s": self.sim_time_s}
+
+
+def friction_outside_datasheet(robot: RobotModel, friction) -> list[str]:
+    """Reasons why the true friction breaks the datasheet the bounds were derived from."""
+    reasons = []
+    names = ("b", "f_c", "f_s", "f_tau")
+    for name, sheet, f in zip(robot.joint_names, robot.modules, friction):
+        lo, hi = sheet.friction.low.as_array(), sheet.friction.high.as_array()
+        for p in range(4):
+            a, b = f.range_of(p)
+            if a < lo[p] - 1e-12 or b > hi[p] + 1e-12:
+                reasons.append(f"{name}: true {names[p]} varies over [{a:.4g}, {b:.4g}], outside "
+                               f"the datasheet range [{lo[p]:.4g}, {hi[p]:.4g}] the bounds assume")
+        if abs(f.fq_amp) > sheet.friction.rho_f + 1e-12:
+            reasons.append(f"{name}: true |f_q| reaches {abs(f.fq_amp):.4g} N m, above rho_f = "
+                           f"{sheet.friction.rho_f:.4g} N m")
+    return reasons
+
+
+def check_run(setup: Setup, run: SimResult, friction=None) -> tuple[list, list]:
+    """(joint checks, reasons) of one run against the setup's bounds."""
+    s, robot, b = setup.scenario, setup.robot, setup.bounds
+    reasons = friction_outside_datasheet(robot, friction if friction is not None
+                                         else setup.friction)
+    if run.diverged is not None:
+        t, joint, why = run.diverged
+        reasons.append(f"diverged at t = {t:.3f} s on joint {joint}: {why}")
+    after = run.t >= s.transient
+    qdd = np.gradient(run.qd, run.t, axis=0) if len(run.t) > 2 else np.zeros_like(run.qd)
+    checks = []
+    for i, name in enumerate(robot.joint_names):
+        jb = b.joints[i]
+        sheet = robot.modules[i]
+        e = run.e[after, i] if after.any() else run.e[:, i]
+        c = JointCheck(
+            name=name, max_abs_error=float(np.abs(e).max()),
+            rms_error=float(np.sqrt(np.mean(e ** 2))), predicted_bound=jb.predicted_bound,
+            max_velocity=float(np.abs(run.qd[:, i]).max()), vel_bound=jb.vel_bound,
+            max_acceleration=float(np.abs(qdd[:, i]).max()), accel_bound=jb.accel_bound,
+            max_motor_torque=float(np.abs(run.tau[:, i]).max()),
+            motor_torque_limit=sheet.motor_torque_limit,
+            max_sensor_torque=float(np.abs(run.tau_s[:, i]).max()),
+            sensor_full_scale=sheet.sensor.full_scale)
+        checks.append(c)
+        if not c.max_abs_error <= c.predicted_bound:
+            reasons.append(f"{name}: max|e| = {c.max_abs_error:.3e} rad exceeds its predicted "
+                           f"bound {c.predicted_bound:.3e} rad")
+        if i < robot.n - 1:
+            if not c.max_velocity <= c.vel_bound:
+                reasons.append(f"{name}: |qd| reached {c.max_velocity:.4g} rad/s, above the "
+                               f"{c.vel_bound:.4g} rad/s the joints above assume")
+            if not c.max_acceleration <= c.accel_bound:
+                reasons.append(f"{name}: |qdd| reached {c.max_acceleration:.4g} rad/s^2, above "
+                               f"the {c.accel_bound:.4g} rad/s^2 the joints above assume")
+        if c.max_motor_torque >= c.motor_torque_limit * (1 - 1e-12):
+            reasons.append(f"{name}: motor torque saturated at its limit "
+                           f"{c.motor_torque_limit:g} N m")
+        if c.max_sensor_torque > c.sensor_full_scale:
+            reasons.append(f"{name}: sensor torque {c.max_sensor_torque:.4g} N m beyond its "
+                           f"full scale {c.sensor_full_scale:g} N m")
+    return checks, reasons
+
+
+def draw_friction(setup: Setup, rng: np.random.Generator) -> tuple:
+    """True friction drawn within each datasheet range (scaled by the scenario's range_scale):
+    a random mean, an amplitude that keeps the parameter in range, a random spatial frequency
+    (1-20 per rad) and phase; f_q within +-rho_f."""
+    out = []
+    s = setup.scenario
+    for sheet in setup.robot.modules:
+        fs = sheet.friction
+        low, high = fs.low.as_array(), fs.high.as_array()
+        mid, half = 0.5 * (low + high), 0.5 * (high - low) * s.range_scale
+        lo, hi = np.maximum(mid - half, 0.0), mid + half
+        mean = rng.uniform(lo, hi)
+        amp = rng.uniform(0, np.minimum(mean - lo, hi - mean))
+        out.append(TrueFriction(tuple(mean), tuple(amp), tuple(rng.uniform(1, 20, 4)),
+                                tuple(rng.uniform(0, 2 * math.pi, 4)),
+                                float(rng.uniform(0, fs.rho_f)), float(rng.uniform(1, 10)),
+                                float(rng.uniform(0, 2 * math.pi))))
+    return tuple(out)
+
+
+def _sample_worker(args):
+    scenario, seeds = args
+    setup = prepare(scenario)
+    out = []
+    for seed in seeds:
+        friction = draw_friction(setup, np.random.default_rng(seed))
+        run = setup.run(friction=friction, seed=seed)
+        out.append(check_run(setup, run, friction))
+    return out
+
+
+def _merge(all_checks: list, all_reasons: list, names) -> tuple:
+    worst = []
+    for i, name in enumerate(names):
+        rows = [c[i] for c in all_checks]
+        pick = {f.name: (max(getattr(r, f.name) for r in rows)
+                         if isinstance(getattr(rows[0], f.name), float) else getattr(rows[0], f.name))
+                for f in dataclasses.fields(JointCheck)}
+        pick["rms_error"] = max(r.rms_error for r in rows)
+        worst.append(JointCheck(**pick))
+    reasons = []
+    for k, rs in enumerate(all_reasons):
+        reasons += [f"{'nominal run' if k == 0 else f'sample {k}'}: {r}" for r in rs]
+    return worst, reasons
+
+
+def verify(s: Scenario, samples: int = 0, progress=None, workers: int | None = None):
+    """Simulate, check, and (with ``samples``) repeat over drawn friction; returns
+    (Verdict, Setup, SimResult of the nominal run)."""
+    start = time.perf_counter()
+    setup = prepare(s)
+    run = setup.run(progress=progress)
+    checks, reasons = check_run(setup, run)
+    all_checks, all_reasons = [checks], [reasons]
+    if samples > 0:
+        seeds = [s.seed * 100003 + k + 1 for k in range(samples)]
+        workers = workers or min(os.cpu_count() or 1, samples)
+        chunks = [(s, seeds[w::workers]) for w in range(workers)]
+        if workers == 1:
+            results = [_sample_worker(chunks[0])]
+        else:
+            with ProcessPoolExecutor(max_workers=workers) as pool:
+                results = list(pool.map(_sample_worker, chunks))
+        for chunk in results:
+            for c, r in chunk:
+                all_checks.append(c)
+                all_reasons.append(r)
+    worst, reasons = _merge(all_checks, all_reasons, setup.robot.joint_names)
+    sim_s = float(run.t[-1]) if len(run.t) else 0.0
+    verdict = Verdict(setup.robot.name, not reasons, tuple(reasons), tuple(worst), s.summary(),
+                      time.perf_counter() - start, samples, sim_s * (1 + samples))
+    return verdict, setup, run

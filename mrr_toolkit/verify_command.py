@@ -1,0 +1,141 @@
+"""``mrr-config verify``: scenario from the configuration and the options, run, verdict, outputs."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputFileError
+from .scenario import load_scenario
+from .simulate import SimResult
+from .verify import Verdict, verify
+
+#: Command-line options that override scenario fields, by (option dest, scenario key).
+SENSOR_OPTIONS = ("ripple", "nonlinearity", "delay", "noise", "resolution")
+
+
+def add_verify_arguments(p) -> None:
+    p.add_argument("--json", default=None, metavar="FILE", help="write the verdict as JSON")
+    p.add_argument("--save", default=None, metavar="RUN.npz",
+                   help="save the nominal run (t, q, e, qd, q_d, tau, tau_s, tau_s_meas)")
+    p.add_argument("--samples", type=int, default=0, metavar="N",
+                   help="also run N times with true friction drawn within the datasheet ranges "
+                        "(seeded, over the cores); report the worst case")
+    p.add_argument("--duration", type=float, default=None, metavar="S", help="[s]")
+    p.add_argument("--rate", type=float, default=None, metavar="HZ", help="control rate [Hz]")
+    p.add_argument("--substeps", type=int, default=None, metavar="K",
+                   help="plant steps per control sample")
+    p.add_argument("--variant", choices=("paper", "no-sensor", "pd"), default=None,
+                   help="controller: paper (default), no-sensor (no tau_s feedback), pd")
+    p.add_argument("--preset", choices=("paper", "auto"), default=None, help="gains")
+    p.add_argument("--target-error", type=float, default=None, metavar="E",
+                   help="wanted bound on |e| [rad] for auto gains")
+    for name in SENSOR_OPTIONS:
+        unit = {"ripple": "fraction", "nonlinearity": "fraction of full scale", "delay": "s",
+                "noise": "N m, std", "resolution": "N m"}[name]
+        p.add_argument(f"--sensor-{name}", type=float, default=None, metavar="X",
+                       help=f"every module's torque sensor {name} [{unit}]")
+    p.add_argument("--ripple-mode", choices=("reading", "full_scale"), default=None,
+                   help="ripple amplitude as a fraction of the reading or of full scale")
+    p.add_argument("--friction-scale", type=float, default=None, metavar="X",
+                   help="scale the true friction's variation around each datasheet range's "
+                        "middle (1 = the datasheet; 3 = three times its range)")
+    p.add_argument("--seed", type=int, default=None)
+    p.add_argument("--view", action="store_true", help="open the Meshcat view of the run")
+    p.add_argument("--no-open", action="store_true", help="with --view: print the URL only")
+    p.add_argument("--port", type=int, default=None, help="with --view: web port")
+
+
+def overrides_from(args) -> dict:
+    out = {"duration": args.duration, "rate": args.rate, "substeps": args.substeps,
+           "variant": args.variant, "preset": args.preset, "target_error": args.target_error,
+           "seed": args.seed}
+    sensor = {k: getattr(args, f"sensor_{k}") for k in SENSOR_OPTIONS
+              if getattr(args, f"sensor_{k}") is not None}
+    if args.ripple_mode is not None:
+        sensor["ripple_mode"] = args.ripple_mode
+    if sensor:
+        out["sensor"] = sensor
+    if args.friction_scale is not None:
+        out["friction"] = {"range_scale": args.friction_scale}
+    return out
+
+
+def _check_output(path: str | None, what: str) -> None:
+    if path is None:
+        return
+    p = Path(path)
+    if p.is_dir():
+        raise InputFileError(p, f"is a directory: give a file name for the {what}")
+    if str(p.parent) and not p.parent.exists():
+        raise InputFileError(p, f"folder {p.parent} does not exist")
+
+
+def save_run(path: str, run: SimResult) -> None:
+    """The run as npz (the viewer's run format plus the torques), written atomically."""
+    import io  # noqa: PLC0415
+
+    from .assemble import write_atomic_bytes  # noqa: PLC0415
+
+    buf = io.BytesIO()
+    np.savez_compressed(buf, robot=np.array(run.robot), joint_names=np.array(run.joint_names),
+                        t=run.t, q=run.q, e=run.e, qd=run.qd, q_d=run.q_d, tau=run.tau,
+                        tau_s=run.tau_s, tau_s_meas=run.tau_s_meas)
+    write_atomic_bytes(path, buf.getvalue())
+
+
+def verify_command(config, catalog, args) -> tuple[Verdict, SimResult]:
+    """Run ``verify`` for the CLI: checks outputs first, so bad input writes nothing."""
+    from .errors import ConfigError  # noqa: PLC0415
+
+    _check_output(args.json, "JSON")
+    _check_output(args.save, "run")
+    if args.samples < 0:
+        raise ConfigError(None, "--samples", args.samples, "must be >= 0")
+    scenario = load_scenario(config, overrides_from(args), catalog)
+    bar = None
+    if sys.stderr.isatty():
+        from tqdm import tqdm  # noqa: PLC0415
+
+        bar = tqdm(total=int(scenario.duration * scenario.rate) + 1, unit="sample",
+                   desc="simulating", leave=False)
+
+    def progress(k, steps):
+        if bar is not None:
+            bar.n = k
+            bar.refresh()
+
+    verdict, setup, run = verify(scenario, samples=args.samples, progress=progress)
+    if bar is not None:
+        bar.close()
+    if args.json is not None:
+        from .assemble import write_atomic  # noqa: PLC0415
+
+        write_atomic(args.json, json.dumps(verdict.as_dict(), indent=2) + "\n")
+    if args.save is not None:
+        save_run(args.save, run)
+    return verdict, run
+
+
+def format_verdict(v: Verdict) -> str:
+    head = ("joint", "max|e|[rad]", "bound[rad]", "rms e[rad]", "|qd|max", "bound", "|qdd|max",
+            "bound", "|tau|max[N m]", "limit", "|tau_s|max", "FS")
+    rows = [(j.name, f"{j.max_abs_error:.3e}", f"{j.predicted_bound:.3e}", f"{j.rms_error:.3e}",
+             f"{j.max_velocity:.4g}", f"{j.vel_bound:.4g}", f"{j.max_acceleration:.4g}",
+             f"{j.accel_bound:.4g}", f"{j.max_motor_torque:.4g}", f"{j.motor_torque_limit:g}",
+             f"{j.max_sensor_torque:.4g}", f"{j.sensor_full_scale:g}") for j in v.joints]
+    widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
+    s = v.scenario
+    lines = [f"robot {v.robot}: {s['duration']:g} s at {s['rate']:g} Hz, controller "
+             f"{s['variant']}, gains {s['preset']}"
+             + (f", worst of the nominal run and {v.samples} drawn samples" if v.samples else "")]
+    for r in [head, *rows]:
+        lines.append("  ".join(c.rjust(w) if k else c.ljust(w)
+                               for k, (c, w) in enumerate(zip(r, widths))))
+    lines.append(f"verdict: {'PASS' if v.passed else 'FAIL'}  ({v.wall_time_s:.2f} s wall for "
+                 f"{v.sim_time_s:g} simulated s)")
+    lines += [f"  - {r}" for r in v.reasons]
+    return "\n".join(lines) + "\n"
