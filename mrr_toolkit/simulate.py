@@ -144,6 +144,7 @@ def simulate(robot: RobotModel, controller: DistributedController, references, f
     change_k = None if payload_change is None else int(round(payload_change[0] * rate))
     crba, nle, rnea = pin.crba, pin.nonLinearEffects, pin.rnea
     xq, xqd = X[X_Q], X[X_QD]  # views: Pinocchio reads the state in place
+    check_every = max(1, min(256, int(rate / 50)))  # divergence checked at least every 20 ms
     start = time.perf_counter()
     for k in range(steps):
         if k == change_k:
@@ -157,7 +158,7 @@ def simulate(robot: RobotModel, controller: DistributedController, references, f
         for _ in range(substeps):
             reversals += plant_step(crba(model, data, xq), nle(model, data, xq, xqd), X, fr, h,
                                     L)
-        if k % 256 == 0:
+        if k % check_every == 0:
             if progress is not None:
                 progress(k, steps)
             err = np.abs(xq - ref_q[k])

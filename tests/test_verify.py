@@ -1,0 +1,111 @@
+"""`mrr-config verify` through the real entry points: verdicts, JSON contract, runs, bad input."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from mrr_config import main
+from conftest import robot_data, run_script, write_yaml
+
+JOINT_KEYS = {"name", "max_abs_error", "rms_error", "predicted_bound", "max_motor_torque",
+              "max_sensor_torque"}
+
+
+def test_default_robot_reproduces_section_4_and_passes(tmp_path, capsys):
+    out = tmp_path / "v.json"
+    run = tmp_path / "run.npz"
+    assert main(["verify", "--json", str(out), "--save", str(run)]) == 0
+    text = capsys.readouterr().out
+    assert "verdict: PASS" in text
+    data = json.loads(out.read_text())
+    assert data["robot"] == "paper_planar3" and data["verdict"] == "pass"
+    assert {"robot", "verdict", "joints", "scenario", "wall_time_s"} <= set(data)
+    assert data["scenario"]["duration"] == 18.0 and data["scenario"]["preset"] == "paper"
+    assert data["scenario"]["trajectory"][0]["type"] == "cosine"
+    for j in data["joints"]:
+        assert JOINT_KEYS <= set(j)
+        assert 0 < j["max_abs_error"] <= j["predicted_bound"]
+        assert f"{j['max_abs_error']:.3e}" in text
+    saved = np.load(run)
+    assert saved["q"].shape == (18001, 3) and str(saved["robot"]) == "paper_planar3"
+    np.testing.assert_allclose(np.abs(saved["e"]).max(axis=0),
+                               [j["max_abs_error"] for j in data["joints"]])
+
+
+def test_the_saved_run_plays_in_the_viewer(tmp_path, capsys):
+    from mrr_toolkit.view import load_run
+
+    run = tmp_path / "run.npz"
+    assert main(["verify", "--duration", "1", "--save", str(run)]) == 0
+    capsys.readouterr()
+    loaded = load_run(run)
+    assert loaded.q.shape[1] == 3
+
+
+def test_friction_outside_the_datasheet_fails_with_a_reason(tmp_path):
+    out = tmp_path / "v.json"
+    r = run_script(["verify", "--friction-scale", "3", "--duration", "3", "--json", str(out)])
+    assert r.code == 1, r.err
+    assert "verdict: FAIL" in r.out and "outside the datasheet range" in r.out
+    data = json.loads(out.read_text())
+    assert data["verdict"] == "fail" and any("f_c" in x for x in data["reasons"])
+
+
+def test_samples_report_the_worst_case(tmp_path):
+    out = tmp_path / "v.json"
+    r = run_script(["verify", "--duration", "3", "--samples", "2", "--json", str(out)])
+    assert r.code == 0, r.out + r.err
+    data = json.loads(out.read_text())
+    assert data["samples"] == 2 and data["verdict"] == "pass"
+    nominal = run_script(["verify", "--duration", "3", "--json", str(tmp_path / "n.json")])
+    assert nominal.code == 0
+    base = json.loads((tmp_path / "n.json").read_text())
+    for w, b in zip(data["joints"], base["joints"]):
+        assert w["max_abs_error"] >= b["max_abs_error"]
+
+
+def test_a_slow_controller_fails_on_divergence(tmp_path):
+    r = run_script(["verify", "--rate", "10", "--duration", "5"])
+    assert r.code == 1
+    assert "diverged at t =" in r.out
+
+
+def _one_line_error(run, *needles):
+    assert run.code == 2, run.out + run.err
+    lines = run.err.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in run.err, run.err
+    for needle in needles:
+        assert needle in lines[0], lines[0]
+
+
+@pytest.mark.parametrize("args,needles", [
+    (["--sensor-ripple", "2"], ["--sensor-ripple", "<= 1"]),
+    (["--duration", "0"], ["--duration", "> 0"]),
+    (["--rate", "-5"], ["--rate", "> 0"]),
+    (["--samples", "-1"], ["--samples", ">= 0"]),
+    (["--preset", "auto"], ["--preset", "--target-error"]),
+    (["--target-error", "1e-9"], ["joint j1"]),
+])
+def test_bad_options(tmp_path, args, needles):
+    out = tmp_path / "v.json"
+    out.write_text("keep")
+    _one_line_error(run_script(["verify", *args, "--json", str(out)]), *needles)
+    assert out.read_text() == "keep"
+
+
+@pytest.mark.parametrize("scenario,field", [
+    ({"trajectory": {"type": "spline"}}, "scenario.trajectory.type"),
+    ({"duraton": 5}, "scenario.duraton"),
+    ({"sensor": {"delay": -1}}, "scenario.sensor.delay"),
+    ({"initial": {"q": [0, 0]}}, "scenario.initial.q"),
+    ({"payload_change": {"time": 1.0, "mass": -2}}, "scenario.payload_change.mass"),
+    ({"transient": 30}, "scenario.transient"),
+])
+def test_bad_scenario_fields_name_the_file_and_field(tmp_path, scenario, field):
+    data = robot_data("paper_planar3")
+    data["scenario"] = scenario
+    cfg = write_yaml(tmp_path / "bad.yaml", data)
+    _one_line_error(run_script(["verify", str(cfg)]), str(cfg), field)
