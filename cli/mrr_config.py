@@ -123,18 +123,10 @@ def _cmd_verify(args) -> int:
     verdict, run = verify_command(args.config, args.catalog, args)
     sys.stdout.write(format_verdict(verdict))
     if args.view:
+        from mrr_toolkit.verify_command import view_run
+
         sys.stdout.flush()
-        from mrr_toolkit.view import view_command
-
-        run_path = args.save
-        if run_path is None:
-            import tempfile
-
-            from mrr_toolkit.verify_command import save_run
-
-            run_path = tempfile.mkstemp(prefix="mrr-run-", suffix=".npz")[1]
-            save_run(run_path, run)
-        view_command(args.config, args.catalog, run_path, None, args.no_open, args.port)
+        view_run(args.config, args.catalog, run, args.save, args.no_open, args.port)
     return EXIT_OK if verdict.passed else EXIT_FAILED
 
 

@@ -139,3 +139,19 @@ def format_verdict(v: Verdict) -> str:
                  f"{v.sim_time_s:g} simulated s)")
     lines += [f"  - {r}" for r in v.reasons]
     return "\n".join(lines) + "\n"
+
+
+def view_run(config, catalog, run: SimResult, saved: str | None, no_open: bool,
+             port: int | None) -> int:
+    """``verify --view``: open the Meshcat view of the run just made (saved, or in a temporary
+    file that is removed when the viewer stops)."""
+    import tempfile  # noqa: PLC0415
+
+    from .view import view_command  # noqa: PLC0415
+
+    if saved is not None:
+        return view_command(config, catalog, saved, None, no_open, port)
+    with tempfile.TemporaryDirectory(prefix="mrr-run-") as tmp:
+        path = str(Path(tmp) / "run.npz")
+        save_run(path, run)
+        return view_command(config, catalog, path, None, no_open, port)

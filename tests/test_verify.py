@@ -109,3 +109,31 @@ def test_bad_scenario_fields_name_the_file_and_field(tmp_path, scenario, field):
     data["scenario"] = scenario
     cfg = write_yaml(tmp_path / "bad.yaml", data)
     _one_line_error(run_script(["verify", str(cfg)]), str(cfg), field)
+
+
+def test_verify_view_serves_the_run_and_stops_on_ctrl_c():
+    import signal
+    import subprocess
+    import time
+    import urllib.request
+
+    from conftest import mrr_config_exe
+
+    proc = subprocess.Popen([mrr_config_exe(), "verify", "--duration", "1", "--view", "--no-open",
+                             "--port", "0"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    try:
+        url = None
+        deadline = time.monotonic() + 60
+        while url is None and time.monotonic() < deadline:
+            line = proc.stdout.readline()
+            if "http://127.0.0.1:" in line:
+                url = line.split(" at ", 1)[1].split()[0]
+        assert url is not None, proc.stderr.read()
+        page = urllib.request.urlopen(url, timeout=10).read()
+        assert b"<html" in page.lower()
+    finally:
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=30)
+    assert proc.returncode == 0, err
+    assert "Traceback" not in err
