@@ -56,12 +56,14 @@ def build_parser() -> argparse.ArgumentParser:
                         "`mrr-config build`; default: paper_planar3")
     p.add_argument("--catalog", default=None, metavar="FILE", help="module catalog to use")
     p.add_argument("--json", default=None, metavar="FILE", help="write the bounds as JSON")
-    p.add_argument("--preset", choices=("paper", "auto"), default="paper",
-                   help="paper: the gains of eq. (38); auto: gains derived from --target-error")
+    p.add_argument("--preset", choices=("paper", "auto"), default=None,
+                   help="paper: the gains of eq. (38); auto: gains derived from --target-error "
+                        "(default: the configuration's scenario, else paper)")
     p.add_argument("--target-error", type=float, default=None, metavar="E",
                    help="wanted ultimate bound on |e| [rad] (implies --preset auto)")
-    p.add_argument("--rate", type=float, default=1000.0, metavar="HZ",
-                   help="control rate [Hz], which caps the gains (default 1000)")
+    p.add_argument("--rate", type=float, default=None, metavar="HZ",
+                   help="control rate [Hz], which caps the gains (default: the scenario's, "
+                        "else 1000)")
 
     p = sub.add_parser("verify", help="simulate the distributed controller and check its bounds",
                        description="Run every module's controller on the exact plant with "

@@ -11,31 +11,35 @@ from .errors import ConfigError, InputFileError
 from .model import RobotModel
 
 
-def load_model(arg: str | None, catalog: str | None = None) -> RobotModel:
-    """A model from a CLI argument: a URDF written by ``mrr-config build``, or a configuration."""
-    if arg is not None and Path(arg).suffix.lower() == ".urdf":
-        return RobotModel.from_urdf(arg)
-    from .commands import load_robot  # noqa: PLC0415
+def bounds_command(arg: str | None, catalog: str | None, preset: str | None,
+                   target_error: float | None, rate: float | None,
+                   json_path: str | None) -> BoundsReport:
+    """Derive the bounds; write the JSON atomically to ``json_path`` when given.
 
-    return RobotModel.from_config(load_robot(arg, catalog))
-
-
-def bounds_command(arg: str | None, catalog: str | None, preset: str, target_error: float | None,
-                   rate: float, json_path: str | None) -> BoundsReport:
-    """Derive the bounds; write the JSON atomically to ``json_path`` when given."""
+    A configuration's ``scenario:`` decides the reference, the initial error, the gains and the
+    control rate (so that ``bounds`` and ``verify`` agree); the options override it. A URDF has
+    no scenario: the paper's defaults apply.
+    """
     if json_path is not None:
         _check_output(json_path)
-    if not (math.isfinite(rate) and rate > 0):
+    if rate is not None and not (math.isfinite(rate) and rate > 0):
         raise ConfigError(None, "--rate", rate, "the control rate must be a number > 0 Hz")
-    if preset == "auto" and target_error is None:
-        raise ConfigError(None, "--target-error", None, "--preset auto needs --target-error E "
-                                                         "(the wanted bound on |e| in rad)")
     if target_error is not None and not (math.isfinite(target_error) and target_error > 0):
         raise ConfigError(None, "--target-error", target_error, "must be a number > 0 rad")
-    if target_error is not None:
-        preset = "auto"
-    model = load_model(arg, catalog)
-    report = derive_bounds(model, preset=preset, target_error=target_error, rate=rate)
+    if arg is not None and Path(arg).suffix.lower() == ".urdf":
+        if preset == "auto" and target_error is None:
+            raise ConfigError(None, "--preset", "auto", "needs --target-error E [rad]")
+        model = RobotModel.from_urdf(arg)
+        report = derive_bounds(model, preset="auto" if target_error is not None else
+                               (preset or "paper"), target_error=target_error,
+                               rate=rate if rate is not None else 1000.0)
+    else:
+        from .scenario import load_scenario  # noqa: PLC0415
+        from .verify import scenario_bounds  # noqa: PLC0415
+
+        scenario = load_scenario(arg, {"preset": preset, "target_error": target_error,
+                                       "rate": rate}, catalog)
+        report = scenario_bounds(scenario, RobotModel.from_config(scenario.config))
     if json_path is not None:
         from .assemble import write_atomic  # noqa: PLC0415
 

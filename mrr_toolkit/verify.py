@@ -77,18 +77,27 @@ def scenario_friction(s: Scenario, robot: RobotModel) -> tuple:
     return tuple(out)
 
 
+def initial_error(s: Scenario, n: int) -> list:
+    """Per joint (e(0) [rad], e_dot(0) [rad/s]) of the scenario's initial state."""
+    if s.q0 is None and s.qd0 is None:
+        return [(0.0, 0.0)] * n
+    ref = [t.evaluate(0.0) for t in s.trajectories]
+    q0 = s.q0 if s.q0 is not None else [float(r[0]) for r in ref]
+    qd0 = s.qd0 if s.qd0 is not None else [float(r[1]) for r in ref]
+    return [(q0[i] - float(ref[i][0]), qd0[i] - float(ref[i][1])) for i in range(n)]
+
+
+def scenario_bounds(s: Scenario, robot: RobotModel) -> BoundsReport:
+    """The bounds and gains a scenario's controllers are designed with."""
+    return derive_bounds(robot, reference=s.trajectories, preset=s.preset,
+                         target_error=s.target_error, rate=s.rate,
+                         initial_error=initial_error(s, robot.n))
+
+
 def prepare(s: Scenario, robot: RobotModel | None = None) -> Setup:
     """Model, bounds and controllers of a scenario (``robot`` reuses an existing model)."""
     robot = robot if robot is not None else RobotModel.from_config(s.config)
-    references = s.trajectories
-    e0 = [(0.0, 0.0)] * robot.n
-    if s.q0 is not None or s.qd0 is not None:
-        q_ref = [t.evaluate(0.0) for t in references]
-        q0 = s.q0 if s.q0 is not None else [float(r[0]) for r in q_ref]
-        qd0 = s.qd0 if s.qd0 is not None else [float(r[1]) for r in q_ref]
-        e0 = [(q0[i] - float(q_ref[i][0]), qd0[i] - float(q_ref[i][1])) for i in range(robot.n)]
-    bounds = derive_bounds(robot, reference=references, preset=s.preset,
-                           target_error=s.target_error, rate=s.rate, initial_error=e0)
+    bounds = scenario_bounds(s, robot)
     controller = DistributedController.design(robot.modules, bounds, s.variant)
     return Setup(s, robot, bounds, controller, scenario_friction(s, robot),
                  _sensor_models(s, robot))
