@@ -89,3 +89,15 @@ def test_existing_json_is_left_alone_on_error(tmp_path):
     run = run_script(["bounds", "--rate", "-1", "--json", str(out)])
     assert run.code == 2
     assert out.read_text() == "keep me"
+
+
+def test_bounds_follow_the_scenario_that_verify_runs(tmp_path, capsys):
+    """spatial_arm6's scenario asks for auto gains with a 1 mrad target: both commands use it."""
+    b, v = tmp_path / "b.json", tmp_path / "v.json"
+    assert main(["bounds", "spatial_arm6", "--json", str(b)]) == 0
+    assert main(["verify", "spatial_arm6", "--duration", "1", "--json", str(v)]) == 0
+    capsys.readouterr()
+    bounds, verdict = json.loads(b.read_text()), json.loads(v.read_text())
+    assert bounds["preset"] == "auto" and bounds["target_error"] == 1e-3
+    assert [j["predicted_bound"] for j in bounds["joints"]] == \
+        [j["predicted_bound"] for j in verdict["joints"]]
