@@ -9,6 +9,7 @@ from pathlib import Path
 from .bounds import BoundsReport, derive_bounds
 from .errors import ConfigError, InputFileError
 from .model import RobotModel
+from .tables import text_table
 
 
 def bounds_command(arg: str | None, catalog: str | None, preset: str | None,
@@ -73,10 +74,7 @@ def format_bounds_table(report: BoundsReport) -> str:
                      f"{j.rho['sensor']:.3g}", f"{j.c:.4g}", f"{j.r_bound:.3e}",
                      f"{j.predicted_bound:.3e}", f"{j.vel_bound:.4g}", f"{j.accel_bound:.4g}",
                      f"{j.loop_gain:.4g}/{j.loop_gain_ceiling:g}"))
-    widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
-    for r in [head, *rows]:
-        lines.append("  ".join(c.rjust(w) if k else c.ljust(w)
-                               for k, (c, w) in enumerate(zip(r, widths))))
+    lines += text_table(head, rows)
     lines.append("")
     lines.append("coupling terms over the joint-limit box: certified [lo, hi] (sampled [lo, hi])")
     for j in report.joints:

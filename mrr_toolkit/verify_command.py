@@ -11,6 +11,7 @@ import numpy as np
 from .errors import InputFileError
 from .scenario import load_scenario
 from .simulate import SimResult
+from .tables import text_table
 from .verify import Verdict, verify
 
 #: Command-line options that override scenario fields, by (option dest, scenario key).
@@ -127,14 +128,11 @@ def format_verdict(v: Verdict) -> str:
              f"{j.max_velocity:.4g}", f"{j.vel_bound:.4g}", f"{j.max_acceleration:.4g}",
              f"{j.accel_bound:.4g}", f"{j.max_motor_torque:.4g}", f"{j.motor_torque_limit:g}",
              f"{j.max_sensor_torque:.4g}", f"{j.sensor_full_scale:g}") for j in v.joints]
-    widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
     s = v.scenario
     lines = [f"robot {v.robot}: {s['duration']:g} s at {s['rate']:g} Hz, controller "
              f"{s['variant']}, gains {s['preset']}"
              + (f", worst of the nominal run and {v.samples} drawn samples" if v.samples else "")]
-    for r in [head, *rows]:
-        lines.append("  ".join(c.rjust(w) if k else c.ljust(w)
-                               for k, (c, w) in enumerate(zip(r, widths))))
+    lines += text_table(head, rows)
     lines.append(f"verdict: {'PASS' if v.passed else 'FAIL'}  ({v.wall_time_s:.2f} s wall for "
                  f"{v.sim_time_s:g} simulated s)")
     lines += [f"  - {r}" for r in v.reasons]
