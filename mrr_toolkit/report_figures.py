@@ -1,0 +1,275 @@
+"""The figures of the bound report, drawn with Matplotlib (no pyplot, no global state) as SVG.
+
+Every function returns one standalone SVG document (text). :func:`inline_svg` turns it into an
+element for an HTML page: no XML prolog, no doctype, no metadata, scaled to its container. The
+output is deterministic: no date in the metadata, element ids salted by the figure's name (so that
+the figures of one page never share an id).
+
+Long runs are drawn through a min/max envelope (:func:`envelope`), which keeps every peak of a
+signal while bounding the number of points in the SVG.
+"""
+
+from __future__ import annotations
+
+import functools
+import io
+import math
+import re
+
+import numpy as np
+
+#: Most points per drawn line; the envelope keeps the peaks of longer signals.
+MAX_POINTS = 1000
+JOINT_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
+                "#7f7f7f", "#bcbd22", "#17becf")
+BOUND_COLOR = "#c0392b"
+JOINT_AXIS_COLOR = "#1faa3c"  # as in the Meshcat view
+ROTOR_AXIS_COLOR = "#e0148c"
+_RC = {"font.size": 9.0, "axes.titlesize": 10.0, "axes.labelsize": 9.0, "legend.fontsize": 8.0,
+       "xtick.labelsize": 8.0, "ytick.labelsize": 8.0, "axes.grid": True, "grid.alpha": 0.35,
+       "grid.linewidth": 0.6, "axes.spines.top": False, "axes.spines.right": False,
+       "svg.fonttype": "none", "lines.linewidth": 1.1, "axes.formatter.useoffset": False}
+
+
+def color(i: int) -> str:
+    return JOINT_COLORS[i % len(JOINT_COLORS)]
+
+
+def envelope(t: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS):
+    """(t, y) reduced to at most ``max_points`` points: per bucket its minimum and maximum, in
+    time order, so that no peak of ``y`` (N,) is lost."""
+    t, y = np.asarray(t, float), np.asarray(y, float)
+    if len(t) <= max_points:
+        return t, y
+    buckets = max_points // 2
+    edges = np.linspace(0, len(t), buckets + 1).astype(int)
+    ts, ys = [], []
+    for a, b in zip(edges[:-1], edges[1:]):
+        seg = y[a:b]
+        i, j = a + int(np.argmin(seg)), a + int(np.argmax(seg))
+        for k in sorted((i, j)):
+            ts.append(t[k])
+            ys.append(y[k])
+    return np.array(ts), np.array(ys)
+
+
+def _figure(width: float, height: float):
+    from matplotlib.figure import Figure  # noqa: PLC0415
+
+    return Figure(figsize=(width, height), layout="constrained")
+
+
+def _svg(fig, name: str) -> str:
+    import matplotlib  # noqa: PLC0415
+
+    buf = io.StringIO()
+    with matplotlib.rc_context({"svg.hashsalt": f"mrr-{name}"}):
+        fig.savefig(buf, format="svg", metadata={"Date": None, "Creator": None})
+    return buf.getvalue()
+
+
+def _scale(values) -> tuple[float, str]:
+    """A factor and unit that show angles of this size as readable numbers [rad]."""
+    top = max((abs(float(v)) for v in values if math.isfinite(v)), default=0.0)
+    if top < 1e-3:
+        return 1e6, "µrad"
+    if top < 1.0:
+        return 1e3, "mrad"
+    return 1.0, "rad"
+
+
+def _grid(n: int) -> tuple[int, int]:
+    cols = 1 if n <= 3 else 2
+    return math.ceil(n / cols), cols
+
+
+def inline_svg(svg: str, label: str) -> str:
+    """``svg`` as an element of an HTML page: prolog, doctype and metadata dropped, sized by CSS."""
+    svg = re.sub(r"<\?xml[^>]*\?>\s*", "", svg)
+    svg = re.sub(r"<!DOCTYPE[^>]*>\s*", "", svg)
+    svg = re.sub(r"<metadata>.*?</metadata>\s*", "", svg, flags=re.S)
+
+    def root(m: re.Match) -> str:
+        attrs = re.sub(r'\s(width|height)="[^"]*"', "", m.group(1))
+        return f'<svg{attrs} class="fig" role="img" aria-label="{label}">'
+
+    return re.sub(r"<svg([^>]*)>", root, svg, count=1).strip()
+
+
+def with_rc(function):
+    """Run a drawing function under the report's Matplotlib style."""
+    @functools.wraps(function)
+    def wrapped(*args, **kwargs):
+        import matplotlib  # noqa: PLC0415
+
+        with matplotlib.rc_context(_RC):
+            return function(*args, **kwargs)
+
+    return wrapped
+
+
+# ---------------------------------------------------------------------------------- the robot
+@with_rc
+def configuration_sketch(robot, q) -> str:
+    """The kinematic chain of ``robot`` at ``q`` (n,) [rad]: links from frame to frame, joint axes
+    z_j (green) and rotor axes z_mi (magenta, misalignment drawn 10x), joint names."""
+    import pinocchio as pin  # noqa: PLC0415
+
+    from .view import axis_arrows  # noqa: PLC0415
+
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, np.asarray(q, float))
+    frames = robot.model.frames
+    # The chain through every body frame, in tree (depth-first) order: rotors are side branches.
+    chain = [data.oMf[k].translation.copy() for k, f in enumerate(frames)
+             if f.type == pin.FrameType.BODY and not f.name.endswith("_rotor")]
+    pts = np.array(chain)
+    arrows = axis_arrows(robot, q, 10.0)
+    reach = max(float(np.max(np.linalg.norm(pts - pts[0], axis=1))), 0.05)
+    length = 0.22 * reach
+    fig = _figure(6.4, 4.4)
+    ax = fig.add_subplot(projection="3d")
+    ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], color="#55606e", linewidth=3.0, solid_capstyle="round")
+    ax.scatter(*pts[0], s=60, color="#34495e", marker="s", depthshade=False)
+    ax.quiver(*arrows.joint_origin.T, *(length * arrows.joint_axis).T, color=JOINT_AXIS_COLOR,
+              linewidth=1.8, arrow_length_ratio=0.2)
+    ax.quiver(*arrows.rotor_origin.T, *(1.35 * length * arrows.rotor_axis).T,
+              color=ROTOR_AXIS_COLOR, linewidth=0.9, arrow_length_ratio=0.15)
+    ax.scatter(*arrows.joint_origin.T, s=28, color=JOINT_AXIS_COLOR, depthshade=False)
+    for name, o, z in zip(robot.joint_names, arrows.joint_origin, arrows.joint_axis):
+        tip = o + 1.5 * length * z
+        ax.text(*tip, name, fontsize=9, fontweight="bold", color="#1b5e20")
+    every = np.vstack([pts, arrows.joint_origin + 1.5 * length * arrows.joint_axis,
+                       arrows.rotor_origin + 1.35 * length * arrows.rotor_axis])
+    lo, hi = every.min(axis=0), every.max(axis=0)
+    span = np.maximum(hi - lo, 0.15 * reach)
+    mid = 0.5 * (lo + hi)
+    for setter, m, s in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), mid, span):
+        setter(m - 0.55 * s, m + 0.55 * s)
+    ax.set_box_aspect(tuple(span))
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.view_init(elev=28, azim=-62)
+    ax.tick_params(labelsize=7)
+    from matplotlib.lines import Line2D  # noqa: PLC0415
+
+    ax.legend(handles=[Line2D([], [], color="#55606e", linewidth=3, label="links"),
+                       Line2D([], [], color=JOINT_AXIS_COLOR, linewidth=2, label="joint axes z_j"),
+                       Line2D([], [], color=ROTOR_AXIS_COLOR, linewidth=1,
+                              label="rotor axes z_mi (tilt x10)")],
+              loc="upper left", frameon=False)
+    return _svg(fig, "robot")
+
+
+# ------------------------------------------------------------------------------ verification
+@with_rc
+def tracking_figure(t, e, names, bounds, transient: float = 0.0) -> str:
+    """Tracking error e_i(t) of every joint with its predicted ultimate bound +-|e| (Fig. 2)."""
+    scale, unit = _scale(list(bounds) + [float(np.max(np.abs(e)))] if len(e) else list(bounds))
+    rows, cols = _grid(len(names))
+    fig = _figure(7.6, 1.55 * rows + 0.5)
+    axes = fig.subplots(rows, cols, sharex=True, squeeze=False)
+    for i, name in enumerate(names):
+        ax = axes[i // cols][i % cols] if cols > 1 else axes[i][0]
+        tt, ee = envelope(t, e[:, i])
+        ax.plot(tt, scale * ee, color=color(i), label=f"e of {name}")
+        b = scale * bounds[i]
+        ax.axhline(b, color=BOUND_COLOR, linestyle="--", linewidth=0.9)
+        ax.axhline(-b, color=BOUND_COLOR, linestyle="--", linewidth=0.9,
+                   label="predicted bound" if i == 0 else None)
+        if transient > 0:
+            ax.axvspan(0, transient, color="#bbbbbb", alpha=0.3, linewidth=0)
+        top = max(b, scale * float(np.max(np.abs(e[:, i]))) if len(e) else b)
+        ax.set_ylim(-1.15 * top, 1.15 * top)
+        ax.set_ylabel(f"{name}: e [{unit}]")
+        ax.margins(x=0)
+    for k in range(len(names), rows * cols):
+        axes[k // cols][k % cols].set_visible(False)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    if rows * cols > len(names) and rows > 1:
+        axes[-2][-1].set_xlabel("t [s]")
+        axes[-2][-1].xaxis.set_tick_params(labelbottom=True)
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles[1:], labels[1:], loc="outside upper right", frameon=False)
+    return _svg(fig, "tracking")
+
+
+@with_rc
+def torque_figure(t, tau, names, limits, title: str, ylabel: str, name: str) -> str:
+    """Torques (N, n) of every joint on one axes, each joint's limit as a thin dotted line."""
+    fig = _figure(7.6, 2.8)
+    ax = fig.subplots()
+    for i, joint in enumerate(names):
+        tt, yy = envelope(t, tau[:, i])
+        ax.plot(tt, yy, color=color(i), label=joint)
+    span = float(np.max(np.abs(tau))) if tau.size else 1.0
+    for i, limit in enumerate(limits):
+        if limit is not None and limit <= 3 * span:
+            for s in (1, -1):
+                ax.axhline(s * limit, color=color(i), linestyle=":", linewidth=0.8)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, loc="left")
+    ax.margins(x=0)
+    fig.legend(loc="outside right upper", frameon=False)
+    return _svg(fig, name)
+
+
+@with_rc
+def sensor_figure(t, tau_s, tau_s_meas, names) -> str:
+    """True sensor torques tau_s,i(t) and the measurement error (measured - true)."""
+    fig = _figure(7.6, 4.2)
+    top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=(2, 1))
+    for i, joint in enumerate(names):
+        tt, yy = envelope(t, tau_s[:, i])
+        top.plot(tt, yy, color=color(i), label=joint)
+        tt, yy = envelope(t, tau_s_meas[:, i] - tau_s[:, i])
+        bottom.plot(tt, yy, color=color(i), linewidth=0.8)
+    top.set_ylabel("true tau_s [N m]")
+    top.set_title("Joint torque sensors (link side)", loc="left")
+    fig.legend(loc="outside right upper", frameon=False)
+    bottom.set_ylabel("measured - true\n[N m]")
+    bottom.set_xlabel("t [s]")
+    for ax in (top, bottom):
+        ax.margins(x=0)
+    return _svg(fig, "sensor")
+
+
+# ------------------------------------------------------------------------------ sensor sweep
+@with_rc
+def sweep_figure(parameter: str, unit: str, values, t_runs, e_runs, joint: int, names,
+                 max_errors, bounds, display_scale: float = 1.0, display_unit: str = "") -> str:
+    """Left: e(t) of joint ``joint`` for every value (Fig. 3-5); right: max|e| of every joint
+    against the value, with the predicted bounds (dashed)."""
+    from matplotlib import colormaps  # noqa: PLC0415
+
+    cmap = colormaps["viridis"]
+    fig = _figure(7.6, 3.0)
+    left, right = fig.subplots(1, 2, width_ratios=(1.35, 1))
+    every_e = [float(np.max(np.abs(e[:, joint]))) for e in e_runs if len(e)]
+    scale, aunit = _scale(every_e + [bounds[joint]])
+    shown = [v * display_scale for v in values]
+    label_unit = display_unit or unit
+    for k, (t, e, v) in enumerate(zip(t_runs, e_runs, shown)):
+        if not len(t):
+            continue
+        tt, ee = envelope(t, e[:, joint])
+        left.plot(tt, scale * ee, color=cmap(0.85 * k / max(1, len(values) - 1)),
+                  linewidth=0.9, label=f"{v:g} {label_unit}".strip())
+    left.set_xlabel("t [s]")
+    left.set_ylabel(f"{names[joint]}: e [{aunit}]")
+    left.set_title(f"{names[joint]} with sensor {parameter}", loc="left")
+    left.margins(x=0)
+    left.legend(frameon=False, fontsize=7)
+    for i, name in enumerate(names):
+        y = [max_errors[k][i] for k in range(len(values))]
+        right.plot(shown, y, marker="o", markersize=3.5, color=color(i), label=name)
+        right.axhline(bounds[i], color=color(i), linestyle="--", linewidth=0.8)
+    right.set_yscale("log")
+    right.set_xlabel(f"{parameter} [{label_unit}]" if label_unit else parameter)
+    right.set_ylabel("max |e| [rad]")
+    right.set_title("worst error (dashed: bound)", loc="left")
+    right.legend(frameon=False, fontsize=7, ncols=2 if len(names) > 4 else 1)
+    return _svg(fig, f"sweep-{parameter}")
