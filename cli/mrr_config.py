@@ -11,6 +11,7 @@ Exit codes: 0 success (verified), 1 verification failed, 2 bad input.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
@@ -76,6 +77,24 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_verify_arguments(p)
 
+    p = sub.add_parser("report", help="bound report: HTML, Markdown and JSON",
+                       description="Write DIR/report.html (one self-contained page), "
+                                   "DIR/report.md and DIR/report.json: the robot, its coupling "
+                                   "terms, Property 1 and 2 bounds, rho values, gains, the "
+                                   "verification with plots, and what a reconfiguration would "
+                                   "change. Exit 0 verified, 1 verification failed, 2 bad input.")
+    _add_config(p)
+    p.add_argument("-o", "--output", required=True, metavar="DIR",
+                   help="folder of the report (created; only the report's own files in it are "
+                        "replaced)")
+    p.add_argument("--samples", type=int, default=0, metavar="N",
+                   help="also verify with N draws of the true friction within the datasheet "
+                        "ranges; the report shows the worst case")
+    p.add_argument("--sensor-sweep", action="store_true",
+                   help="add the tracking error against sensor ripple, nonlinearity and delay")
+    p.add_argument("--duration", type=float, default=None, metavar="S",
+                   help="simulated time [s] (default: the configuration's scenario)")
+
     p = sub.add_parser("view", help="show the robot, its joint and rotor axes in Meshcat",
                        description="Show the robot in Meshcat in the browser, with every joint "
                                    "axis and rotor axis drawn; play a saved run; export one "
@@ -132,6 +151,19 @@ def _cmd_verify(args) -> int:
     return EXIT_OK if verdict.passed else EXIT_FAILED
 
 
+def _cmd_report(args) -> int:
+    from mrr_toolkit.report import report_command
+    from mrr_toolkit.verify_command import format_verdict
+
+    overrides = {} if args.duration is None else {"duration": args.duration}
+    verdict = report_command(args.config, args.catalog, args.output, args.samples,
+                             args.sensor_sweep, overrides)
+    sys.stdout.write(format_verdict(verdict))
+    html = os.path.join(args.output, "report.html")
+    sys.stdout.write(f"report: {html} (and report.md, report.json beside it)\n")
+    return EXIT_OK if verdict.passed else EXIT_FAILED
+
+
 def _cmd_view(args) -> int:
     from mrr_toolkit.view import view_command
 
@@ -139,7 +171,8 @@ def _cmd_view(args) -> int:
 
 
 _COMMANDS = {"build": _cmd_build, "modules": _cmd_modules, "robots": _cmd_robots,
-             "bounds": _cmd_bounds, "verify": _cmd_verify, "view": _cmd_view}
+             "bounds": _cmd_bounds, "verify": _cmd_verify, "report": _cmd_report,
+             "view": _cmd_view}
 
 
 def main(argv: list[str] | None = None) -> int:
