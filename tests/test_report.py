@@ -1,0 +1,514 @@
+"""``mrr-config report``: the bound report's files, its numbers, its self-containment, the browser.
+
+Oracles: the report's ``bounds`` and ``verify`` entries against what ``mrr-config bounds --json``
+and ``mrr-config verify --json`` write for the same robot; every number shown in the HTML (each
+cell names its JSON path in ``data-key``) against ``report.json``; the Markdown against the HTML;
+the reconfiguration section against ``mrr-config bounds`` of the reconfigured robot itself.
+
+Runs are kept short (a 1-2 s scenario) so that the whole file takes well under a minute. The browser
+test (``@pytest.mark.browser``) opens the page in headless Chromium; without Playwright or Chromium
+it is skipped, unless ``MRR_REQUIRE_BROWSER=1``, which turns the skip into a failure.
+"""
+
+from __future__ import annotations
+
+import html.parser
+import json
+import math
+import os
+import re
+import shutil
+from pathlib import Path
+
+import pytest
+
+from conftest import robot_data, run_script, write_yaml
+
+REQUIRE_BROWSER = os.environ.get("MRR_REQUIRE_BROWSER") == "1"
+CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader",
+                 "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                 "--no-first-run", "--disable-quic"]
+SECTIONS = ("robot", "coupling", "property2", "gains", "verification", "sweep", "reconfiguration")
+TABLES = ("table-modules", "table-datasheet", "table-coupling", "table-property2", "table-rho",
+          "table-gains", "table-verification")
+FIGURES = ("fig-robot", "fig-tracking", "fig-motor_torques", "fig-sensor_torques")
+SWEEP_FIGURES = ("fig-sweep_ripple", "fig-sweep_nonlinearity", "fig-sweep_delay")
+NUMBER = re.compile(r"–|-?∞|NaN|[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")  # "–": no value
+
+
+# ------------------------------------------------------------------------------- parsing
+class Page(html.parser.HTMLParser):
+    """What a test needs from the report page: ids by tag, every reference, keyed cells, tables."""
+
+    def __init__(self):
+        super().__init__(convert_charrefs=True)
+        self.ids: dict[str, str] = {}
+        self.refs: list[tuple[str, str, str]] = []  # (tag, attribute, value)
+        self.cells: list[tuple[str, str]] = []  # (data-key, text)
+        self.tables: dict[str, list[list[str]]] = {}
+        self.svg_in: dict[str, int] = {}  # figure id -> number of <svg> inside
+        self.tags: list[str] = []
+        self._stack: list[str] = []
+        self._figure = None
+        self._table = None
+        self._cell = None
+        self._cell_key = None
+        self._row = None
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        self.tags.append(tag)
+        if tag not in ("meta", "br", "path", "use", "stop", "rect", "circle", "line", "polyline",
+                       "polygon", "ellipse", "image"):
+            self._stack.append(tag)
+        if "id" in a and not self._figure:
+            self.ids.setdefault(a["id"], tag)
+        for name, value in attrs:
+            if name in ("src", "href", "xlink:href", "action", "data", "poster", "srcset") \
+                    or (name == "style" and "url(" in (value or "")):
+                self.refs.append((tag, name, value or ""))
+        if tag == "figure":
+            self._figure = a.get("id")
+            self.svg_in[self._figure] = 0
+        if tag == "svg" and self._figure:
+            self.svg_in[self._figure] += 1
+        if tag == "table":
+            self._table = a.get("id")
+            self.tables[self._table] = []
+        if tag == "tr" and self._table:
+            self._row = []
+        if tag in ("td", "th") and self._row is not None:
+            self._cell, self._cell_key = [], a.get("data-key")
+
+    def handle_endtag(self, tag):
+        while self._stack and self._stack.pop() != tag:
+            pass
+        if tag == "figure":
+            self._figure = None
+        if tag in ("td", "th") and self._cell is not None:
+            text = "".join(self._cell).strip()
+            self._row.append(text)
+            if self._cell_key:
+                self.cells.append((self._cell_key, text))
+            self._cell = None
+        if tag == "tr" and self._row is not None and self._table:
+            self.tables[self._table].append(self._row)
+            self._row = None
+        if tag == "table":
+            self._table = None
+
+    def handle_data(self, data):
+        if self._cell is not None:
+            self._cell.append(data)
+
+
+def parse_page(path: Path) -> Page:
+    page = Page()
+    page.feed(path.read_text(encoding="utf-8"))
+    page.close()
+    return page
+
+
+def lookup(data, key: str):
+    node = data
+    for part in key.split("."):
+        node = node[int(part)] if isinstance(node, list) else node[part]
+    return node
+
+
+def flat(value) -> list:
+    if isinstance(value, list):
+        return [x for v in value for x in flat(v)]
+    return [value]
+
+
+def shown(text: str) -> list[float]:
+    out = []
+    for token in NUMBER.findall(text):
+        specials = {"–": None, "∞": math.inf, "-∞": -math.inf, "NaN": math.nan}
+        out.append(specials[token] if token in specials else float(token))
+    return out
+
+
+def same_number(shown_value: float, value) -> bool:
+    """``shown_value`` is ``value`` as the report prints it (4 significant digits; coupling terms
+    rounded to 12 decimals)."""
+    if value is None or shown_value is None:
+        return value is None and shown_value is None
+    value = float(value)
+    if math.isnan(value) or math.isinf(value):
+        return math.isnan(shown_value) if math.isnan(value) else shown_value == value
+    return math.isclose(shown_value, value, rel_tol=6e-4, abs_tol=1e-12)
+
+
+def md_cells(text: str) -> set[str]:
+    cells = set()
+    for line in text.splitlines():
+        if line.startswith("| "):
+            cells.update(c.strip() for c in re.split(r"(?<!\\)\|", line.strip("|")))
+    return cells
+
+
+def without_wall_time(verdict: dict) -> dict:
+    return {k: v for k, v in verdict.items() if k != "wall_time_s"}
+
+
+# ------------------------------------------------------------------------------- fixtures
+@pytest.fixture(scope="module")
+def planar(tmp_path_factory):
+    """The default robot's report, written through ``mrr_config.main`` (2 s scenario)."""
+    from mrr_config import main
+
+    out = tmp_path_factory.mktemp("planar") / "out"
+    code = main(["report", "-o", str(out), "--duration", "2"])
+    return out, code
+
+
+@pytest.fixture(scope="module")
+def planar_json(planar):
+    return json.loads((planar[0] / "report.json").read_text(encoding="utf-8"))
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    """A report object (the library's), for the tests of writing it."""
+    from mrr_toolkit.report import build_report
+
+    return build_report(None, overrides={"duration": 1.0})[0]
+
+
+# ------------------------------------------------------------------------------------ files
+def test_report_writes_html_markdown_json_and_the_view(planar, planar_json):
+    out, code = planar
+    assert code == 0
+    names = sorted(p.relative_to(out).as_posix() for p in out.rglob("*") if p.is_file())
+    assert names == ["figures/motor_torques.svg", "figures/robot.svg",
+                     "figures/sensor_torques.svg", "figures/tracking.svg", "report.html",
+                     "report.json", "report.md", "view.html"]
+    assert planar_json["robot"]["name"] == "paper_planar3"
+    assert planar_json["files"]["view"] == "view.html"
+    assert [m["id"] for m in planar_json["robot"]["modules"]] == ["base", "j1", "j2", "j3"]
+    assert planar_json["robot"]["modules"][1]["M"] == pytest.approx(40.0)
+    for p in out.rglob("*"):  # no path of the machine it was made on
+        if p.is_file():
+            assert str(out.parent) not in p.read_text(encoding="utf-8")
+
+
+def test_html_parses_and_holds_every_section_table_and_plot(planar):
+    page = parse_page(planar[0] / "report.html")
+    for section in SECTIONS:
+        assert page.ids.get(section) == "section", section
+    for table in (*TABLES, "table-reconf-add_on_top", "table-reconf-remount_j3",
+                  "table-reconf-remount_j2"):
+        assert page.ids.get(table) == "table", table
+        assert len(page.tables[table]) >= 2, table  # a head and at least one row
+    for figure in FIGURES:
+        assert page.svg_in.get(figure) == 1, figure
+    assert "script" not in page.tags and "iframe" not in page.tags and "link" not in page.tags
+    assert len(page.tables["table-verification"]) == 1 + 3
+    assert len(page.tables["table-coupling"]) == 1 + 4  # 3 pairs, 1 triple
+
+
+def test_html_references_nothing_external(planar):
+    """Anchors and inline data only; the one file reference is the sibling view.html."""
+    out = planar[0]
+    text = (out / "report.html").read_text(encoding="utf-8")
+    page = parse_page(out / "report.html")
+    siblings = set()
+    for tag, name, value in page.refs:
+        assert not re.match(r"^\s*(https?:)?//", value), (tag, name, value)
+        if value.startswith(("#", "data:")):
+            continue
+        assert tag == "a" and name == "href", (tag, name, value)
+        siblings.add(value)
+    assert siblings == {"view.html"}  # allowed: a relative link to the page written beside it
+    assert (out / "view.html").is_file()
+    assert "@import" not in text and not re.search(r"url\(\s*['\"]?(https?:)?//", text)
+    for _, _, value in page.refs:
+        if value.startswith("#"):
+            assert value[1:] in page.ids or value[1:] in text, value  # no dangling anchor
+
+
+def test_numbers_equal_those_of_bounds_and_verify_json(planar, planar_json, cli, tmp_path):
+    bounds_file, verify_file = tmp_path / "bounds.json", tmp_path / "verify.json"
+    assert cli(["bounds", "--json", str(bounds_file)]).code == 0
+    assert cli(["verify", "--duration", "2", "--json", str(verify_file)]).code == 0
+    assert planar_json["bounds"] == json.loads(bounds_file.read_text(encoding="utf-8"))
+    assert without_wall_time(planar_json["verify"]) == without_wall_time(
+        json.loads(verify_file.read_text(encoding="utf-8")))
+    # every number in the page's tables is the JSON's, as printed
+    page = parse_page(planar[0] / "report.html")
+    assert len(page.cells) > 150
+    for key, text in page.cells:
+        values = [x for k in key.split() for x in flat(lookup(planar_json, k))]
+        numbers = shown(text)
+        assert len(numbers) == len(values), (key, text)
+        for a, b in zip(numbers, values):
+            assert same_number(a, b), (key, text, b)
+    keys = {k for key, _ in page.cells for k in key.split()}
+    for i in range(3):
+        for name in ("predicted_bound", "vel_bound", "accel_bound", "c", "r_bound"):
+            assert f"bounds.joints.{i}.{name}" in keys
+        assert f"bounds.joints.{i}.gains.lambda" in keys
+        for name in ("max_abs_error", "predicted_bound", "rms_error", "max_motor_torque",
+                     "max_sensor_torque"):
+            assert f"verify.joints.{i}.{name}" in keys
+
+
+def test_markdown_shows_the_same_numbers_as_the_html(planar):
+    page = parse_page(planar[0] / "report.html")
+    md = (planar[0] / "report.md").read_text(encoding="utf-8")
+    cells = md_cells(md)
+    for key, text in page.cells:
+        assert text in cells, (key, text)
+    for figure in ("robot", "tracking", "motor_torques", "sensor_torques"):
+        assert f"(figures/{figure}.svg)" in md
+    assert "[view.html](view.html)" in md
+    for section in ("1. The robot", "2. Coupling terms", "3. Property 2", "4. Gains",
+                    "5. Verification", "6. Torque-sensor sweep", "7. Reconfiguration"):
+        assert f"## {section}" in md
+
+
+def test_verdict_and_its_reasons_are_shown(planar, planar_json):
+    text = (planar[0] / "report.html").read_text(encoding="utf-8")
+    assert planar_json["verify"]["verdict"] == "pass"
+    assert '<span class="badge pass">PASS</span>' in text and "Verdict: <b>PASS</b>" in text
+
+
+# ----------------------------------------------------------------------------- reconfiguration
+def test_reconfiguration_changes_nothing_below(planar_json, cli, tmp_path):
+    cases = {c["name"]: c for c in planar_json["reconfiguration"]["cases"]}
+    assert set(cases) == {"add_on_top", "remount_j3", "remount_j2"}
+    assert planar_json["reconfiguration"]["below_unchanged"] is True
+    for case in cases.values():
+        assert case["error"] is None and case["below_unchanged"] is True
+        k = case["first_changed_joint"]
+        assert [j["status"] for j in case["joints"][:k]] == ["unchanged"] * k
+        assert case["below"] == [f"j{i + 1}" for i in range(k)]
+    add = cases["add_on_top"]
+    assert [j["status"] for j in add["joints"]] == ["unchanged"] * 3 + ["new"]
+    # turning j3 by 90 degrees makes its axis horizontal: its coupling with j1, j2 vanishes
+    assert cases["remount_j3"]["joints"][2]["status"] == "changed"
+    assert "coupling" in cases["remount_j3"]["joints"][2]["changed"]
+    assert cases["remount_j2"]["joints"][1]["status"] == "changed"
+    # the added module's bound is what `mrr-config bounds` gives for the robot with it
+    data = robot_data("paper_planar3")
+    data["modules"].append({"type": "paper_joint_3", "id": "j4"})
+    out = tmp_path / "b.json"
+    assert cli(["bounds", str(write_yaml(tmp_path / "plus.yaml", data)), "--json",
+                str(out)]).code == 0
+    derived = json.loads(out.read_text(encoding="utf-8"))["joints"]
+    assert [j["predicted_bound"][1] for j in add["joints"]] == [j["predicted_bound"]
+                                                                for j in derived]
+
+
+def test_reconfiguration_section_lists_no_change_below(planar):
+    page = parse_page(planar[0] / "report.html")
+    assert [r[1] for r in page.tables["table-reconf-add_on_top"][1:]] == \
+        ["unchanged", "unchanged", "unchanged", "new"]
+    assert [r[1] for r in page.tables["table-reconf-remount_j2"][1:2]] == ["unchanged"]
+    assert [r[1] for r in page.tables["table-reconf-remount_j3"][1:3]] == ["unchanged"] * 2
+
+
+# ----------------------------------------------------------------------- other robots, options
+def test_spatial_arm_report(cli, tmp_path):
+    out = tmp_path / "arm"
+    result = cli(["report", "spatial_arm6", "-o", str(out), "--duration", "1"])
+    assert result.code == 0 and "report.html" in result.out
+    data = json.loads((out / "report.json").read_text(encoding="utf-8"))
+    bounds_file = tmp_path / "b.json"
+    assert cli(["bounds", "spatial_arm6", "--target-error", "0.001", "--json",
+                str(bounds_file)]).code == 0
+    assert data["bounds"] == json.loads(bounds_file.read_text(encoding="utf-8"))
+    assert data["commands"]["bounds"] == "mrr-config bounds spatial_arm6 --target-error 0.001"
+    cases = {c["name"]: c for c in data["reconfiguration"]["cases"]}
+    assert cases["remount_j6"]["below_unchanged"] and cases["add_on_top"]["below_unchanged"]
+    assert cases["remount_j6"]["joints"][5]["status"] == "changed"
+    page = parse_page(out / "report.html")
+    assert len(page.tables["table-verification"]) == 1 + 6
+    assert len(page.tables["table-coupling"]) == 1 + 15 + 20  # pairs and triples of 6 joints
+    assert page.svg_in["fig-tracking"] == 1
+
+
+def test_sensor_sweep_and_samples(cli, tmp_path):
+    out = tmp_path / "sweep"
+    result = cli(["report", "-o", str(out), "--duration", "1", "--sensor-sweep",
+                  "--samples", "2"])
+    assert result.code == 0
+    data = json.loads((out / "report.json").read_text(encoding="utf-8"))
+    sweep = data["sensor_sweep"]
+    assert [p["parameter"] for p in sweep["parameters"]] == ["ripple", "nonlinearity", "delay"]
+    page = parse_page(out / "report.html")
+    assert page.ids.get("table-sweep") == "table"
+    assert len(page.tables["table-sweep"]) == 1 + sum(len(p["values"])
+                                                      for p in sweep["parameters"])
+    for figure in SWEEP_FIGURES:
+        assert page.svg_in.get(figure) == 1, figure
+        assert (out / "figures" / f"{figure[4:]}.svg").is_file()
+    # a sweep point is `verify` with that sensor; the verdict the worst over the samples
+    ripple = sweep["parameters"][0]
+    k = ripple["values"].index(0.05)
+    one = tmp_path / "v.json"
+    assert cli(["verify", "--duration", "1", "--sensor-ripple", "0.05", "--json",
+                str(one)]).code == 0
+    assert ripple["runs"][k]["max_abs_error"] == [
+        j["max_abs_error"] for j in json.loads(one.read_text(encoding="utf-8"))["joints"]]
+    worst = tmp_path / "w.json"
+    assert cli(["verify", "--duration", "1", "--samples", "2", "--json", str(worst)]).code == 0
+    assert without_wall_time(data["verify"]) == without_wall_time(
+        json.loads(worst.read_text(encoding="utf-8")))
+    assert "2 runs with true friction drawn" in (out / "report.html").read_text(encoding="utf-8")
+
+
+def test_a_failed_verification_exits_1_and_says_why(cli, tmp_path):
+    data = robot_data("paper_planar3")
+    data["scenario"]["friction"]["range_scale"] = 3.0  # true friction beyond the datasheet
+    out = tmp_path / "fail"
+    result = cli(["report", str(write_yaml(tmp_path / "wide.yaml", data)), "-o", str(out),
+                  "--duration", "1"])
+    assert result.code == 1
+    report = json.loads((out / "report.json").read_text(encoding="utf-8"))
+    assert report["verify"]["verdict"] == "fail" and report["verify"]["reasons"]
+    text = (out / "report.html").read_text(encoding="utf-8")
+    assert '<span class="badge fail">FAIL</span>' in text
+    page = parse_page(out / "report.html")
+    assert page.ids.get("verification") == "section"
+    assert report["verify"]["reasons"][0].split(":")[0] in text
+
+
+# ----------------------------------------------------------------------------------- bad input
+def _listing(folder: Path) -> dict:
+    return {p.relative_to(folder).as_posix(): p.read_bytes() if p.is_file() else None
+            for p in folder.rglob("*")}
+
+
+@pytest.mark.parametrize("case", ["existing file", "missing parent", "bad robot"])
+def test_bad_input_one_line_exit_2_nothing_written(cli, tmp_path, case):
+    (tmp_path / "taken").write_text("a user's file\n", encoding="utf-8")
+    target = {"existing file": tmp_path / "taken", "missing parent": tmp_path / "no" / "out",
+              "bad robot": tmp_path / "out"}[case]
+    args = ["report", "no_such_robot" if case == "bad robot" else "paper_planar3", "-o",
+            str(target)]
+    before = _listing(tmp_path)
+    result = cli(args)
+    assert result.code == 2
+    assert result.out == ""
+    assert result.err.count("\n") == 1 and result.err.startswith("mrr-config report: error: ")
+    assert {"existing file": "is a file", "missing parent": "does not exist",
+            "bad robot": "built-in robots"}[case] in result.err
+    assert _listing(tmp_path) == before
+
+
+def test_bad_input_through_the_installed_program(tmp_path):
+    (tmp_path / "taken").write_text("x\n", encoding="utf-8")
+    result = run_script(["report", "-o", str(tmp_path / "taken")])
+    assert result.code == 2 and result.out == ""
+    assert result.err.count("\n") == 1 and "Traceback" not in result.err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["taken"]
+    result = run_script(["report"])  # -o is required
+    assert result.code == 2 and "-o/--output" in result.err
+
+
+# -------------------------------------------------------------------------------- writing
+def test_existing_folder_keeps_other_files(built, tmp_path):
+    from mrr_toolkit.report import write_report
+
+    out = tmp_path / "out"
+    (out / "figures").mkdir(parents=True)
+    (out / "notes.txt").write_text("mine\n", encoding="utf-8")
+    (out / "figures" / "mine.png").write_bytes(b"\x89PNG")
+    (out / "figures" / "sweep_ripple.svg").write_text("<svg/>", encoding="utf-8")  # the report's
+    (out / "report.html").write_text("old", encoding="utf-8")
+    write_report(built, out)
+    assert (out / "notes.txt").read_text(encoding="utf-8") == "mine\n"
+    assert (out / "figures" / "mine.png").read_bytes() == b"\x89PNG"
+    assert not (out / "figures" / "sweep_ripple.svg").exists()  # a stale plot of this report
+    assert (out / "report.html").read_text(encoding="utf-8").startswith("<!DOCTYPE html>")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]  # no temporary folder left
+
+
+def test_a_failure_while_writing_leaves_no_half_report(built, tmp_path, monkeypatch):
+    from mrr_toolkit import report as report_module
+
+    def broken(_):
+        raise RuntimeError("disk full")
+
+    monkeypatch.setattr("mrr_toolkit.report_render.render_html", broken)
+    with pytest.raises(RuntimeError):
+        report_module.write_report(built, tmp_path / "new")
+    assert list(tmp_path.iterdir()) == []
+    old = tmp_path / "old"
+    old.mkdir()
+    (old / "report.json").write_text("{}", encoding="utf-8")
+    with pytest.raises(RuntimeError):
+        report_module.write_report(built, old)
+    assert _listing(tmp_path) == {"old": None, "old/report.json": b"{}"}
+
+
+def test_progress_bar_only_on_a_terminal(built, tmp_path, monkeypatch, capsys):
+    import sys
+
+    from mrr_toolkit import report as report_module
+
+    monkeypatch.setattr(report_module, "build_report", lambda *a, **k: (built, None))
+    report_module.report_command(None, None, str(tmp_path / "a"))
+    assert capsys.readouterr().err == ""
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
+    report_module.report_command(None, None, str(tmp_path / "b"))
+    assert "report" in capsys.readouterr().err
+
+
+def test_output_is_deterministic_but_for_the_wall_time(built, tmp_path):
+    from mrr_toolkit.report import report_files
+
+    a, b = report_files(built), report_files(built)
+    assert a == b
+    assert a["report.html"].decode("utf-8").count("<svg") == 4
+
+
+# ----------------------------------------------------------------------------------- browser
+def _need(reason: str):
+    if REQUIRE_BROWSER:
+        pytest.fail(f"{reason}, and MRR_REQUIRE_BROWSER=1 requires the browser tests")
+    pytest.skip(reason)
+
+
+@pytest.mark.browser
+def test_page_renders_in_chromium_without_errors(planar):
+    try:
+        from playwright.sync_api import Error, sync_playwright
+    except ImportError:
+        _need("the playwright Python package is not installed")
+    exe = os.environ.get("MRR_CHROMIUM") or shutil.which("chromium") or "/usr/bin/chromium"
+    if not Path(exe).is_file():
+        _need(f"no Chromium executable at {exe} (install Debian's chromium or set MRR_CHROMIUM)")
+    uri = (planar[0] / "report.html").resolve().as_uri()
+    with sync_playwright() as pw:
+        try:
+            browser = pw.chromium.launch(executable_path=exe, args=CHROMIUM_ARGS)
+        except Error as exc:
+            _need(f"Chromium at {exe} does not start: {str(exc).splitlines()[0]}")
+        try:
+            page = browser.new_page(viewport={"width": 1280, "height": 900})
+            problems, requested = [], []
+            page.on("console", lambda m: problems.append(m.text) if m.type in ("error",
+                                                                                 "warning")
+                    else None)
+            page.on("pageerror", lambda e: problems.append(str(e)))
+            page.on("request", lambda r: requested.append(r.url))
+            page.goto(uri)
+            page.wait_for_load_state("load")
+            sizes = page.evaluate("() => [...document.querySelectorAll('figure svg')].map("
+                                  "s => [s.closest('figure').id, s.getBoundingClientRect().width,"
+                                  " s.getBoundingClientRect().height])")
+            tables = page.evaluate("() => document.querySelectorAll('table').length")
+            verdict = page.locator(".badge").inner_text()
+        finally:
+            browser.close()
+    assert problems == []
+    assert requested == [uri]  # nothing fetched but the page itself
+    assert {s[0] for s in sizes} == set(FIGURES)
+    for figure, width, height in sizes:
+        assert width > 400 and height > 150, figure
+    assert tables >= len(TABLES) + 3
+    assert verdict == "PASS"
