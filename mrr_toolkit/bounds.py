@@ -184,7 +184,8 @@ def _term(lower, nominal, actual, sampled, error) -> TermRange:
 
 def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
                   target_error: float | None = None, rate: float = 1000.0,
-                  initial_error=None, p1: Property1 | None = None) -> BoundsReport:
+                  initial_error=None, p1: Property1 | None = None,
+                  sensors=None) -> BoundsReport:
     """Bounds, gains and predicted tracking bounds of every joint, from the base up.
 
     Args:
@@ -194,6 +195,8 @@ def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
         target_error: requested ultimate bound on |e| [rad] for ``"auto"``.
         rate: control rate [Hz]; sets the gain ceilings.
         initial_error: per joint (e0 [rad], e_dot0 [rad/s]) (default zeros).
+        sensors: per joint, the :class:`SensorSpec` the robot runs with, when it is not the
+            datasheet's (a scenario's sensor values).
     """
     if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0):
         raise ConfigError(None, "rate", rate, "the control rate must be > 0 Hz")
@@ -230,7 +233,8 @@ def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
         F_c, rho_p, F_max = parameter_split(sheet.friction)
         remainder = linearisation_remainder_bound(sheet.friction)
         rho_f = sheet.friction.rho_f + remainder
-        d = sensor_error_bound(sheet.sensor) / gamma  # motor side
+        sensor = sheet.sensor if sensors is None else sensors[i]
+        d = sensor_error_bound(sensor) / gamma  # motor side
         rho_D = [(acc[j], t.theta_tilde_max * acc[j]) for j, t in zip(lower_pairs, pairs)]
         rho_V = [(vel[k] * vel[j], t.theta_tilde_max * vel[k] * vel[j])
                  for (k, j), t in zip(lower_triples, triples)]
@@ -287,8 +291,8 @@ def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
         acc[i] = ref.qdd_max + r_dot_max + lam * e_dot_max
         loop = lam + robust_gain(gains, chs, M)
         notes = []
-        if sheet.sensor.delay > 0:
-            notes.append(f"sensor delay {sheet.sensor.delay:g} s is not in the bound; "
+        if sensor.delay > 0:
+            notes.append(f"sensor delay {sensor.delay:g} s is not in the bound; "
                          "verification measures its effect")
         if loop > loop_gain_ceiling(rate):
             notes.append(f"loop gain {loop:.3g} 1/s exceeds the {loop_gain_ceiling(rate):g} 1/s "
@@ -301,7 +305,7 @@ def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
             "rho_f_linearisation_remainder": remainder,
             "rho_f": rho_f,
             "sensor": d,
-            "sensor_link_side": sensor_error_bound(sheet.sensor),
+            "sensor_link_side": sensor_error_bound(sensor),
             "accel": [{"joint": names[j], "rho_D": [float(a), float(b)]}
                       for j, (a, b) in zip(lower_pairs, rho_D)],
             "vel": [{"joints": [names[k], names[j]], "rho_V": [float(a), float(b)]}

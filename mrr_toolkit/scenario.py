@@ -98,7 +98,8 @@ class Scenario:
                        "ripple_per_rev": self.ripple_per_rev,
                        "ripple_frequency": self.ripple_frequency},
             "payload_change": None if self.payload_change is None else {
-                "time": self.payload_change.time, "mass": self.payload_change.inertial.mass},
+                "time": self.payload_change.time,
+                **{k: v for k, v in dataclasses.asdict(self.payload_change.inertial).items()}},
             "seed": self.seed, "transient": self.transient,
         }
 

@@ -91,7 +91,8 @@ def scenario_bounds(s: Scenario, robot: RobotModel) -> BoundsReport:
     """The bounds and gains a scenario's controllers are designed with."""
     return derive_bounds(robot, reference=s.trajectories, preset=s.preset,
                          target_error=s.target_error, rate=s.rate,
-                         initial_error=initial_error(s, robot.n))
+                         initial_error=initial_error(s, robot.n),
+                         sensors=[m.spec for m in _sensor_models(s, robot)])
 
 
 def prepare(s: Scenario, robot: RobotModel | None = None) -> Setup:

@@ -137,3 +137,14 @@ def test_verify_view_serves_the_run_and_stops_on_ctrl_c():
         out, err = proc.communicate(timeout=30)
     assert proc.returncode == 0, err
     assert "Traceback" not in err
+
+
+def test_scenario_sensor_values_enter_the_predicted_bound(tmp_path, capsys):
+    ideal, worse = tmp_path / "i.json", tmp_path / "w.json"
+    assert main(["verify", "--duration", "1", "--json", str(ideal)]) == 0
+    assert main(["verify", "--duration", "1", "--sensor-nonlinearity", "0.05", "--json",
+                 str(worse)]) == 0
+    capsys.readouterr()
+    a, b = json.loads(ideal.read_text()), json.loads(worse.read_text())
+    for ja, jb in zip(a["joints"], b["joints"]):
+        assert jb["predicted_bound"] > ja["predicted_bound"]
