@@ -13,6 +13,9 @@ scenario:
   #   a list gives one per joint
   initial: {q: [0, 0, 0], qd: [0, 0, 0]}   # default: the reference at t = 0
   friction: {law: datasheet, range_scale: 1.0, freq: 10.0, fq_freq: 3.0}
+  #   or {law: given, b: [1.5, 0.3], f_c: [3.5, 0.7], f_s: [5, 1], f_tau: [100, 20], f_q: 0.5}
+  #   ([mean, amplitude] of p(q) = mean + amplitude sin(freq q); f_q = f_q sin(fq_freq q)),
+  #   the same true friction on every joint
   sensor: {ripple: 0.0, nonlinearity: 0.0, delay: 0.0, noise: 0.0, resolution: 0.0,
            ripple_mode: reading, ripple_per_rev: 1.0, ripple_frequency: 0.0}
   payload_change: {time: 9.0, mass: 2.0, com: [0.05, 0, 0], inertia: {ixx: .., iyy: .., izz: ..}}
@@ -72,6 +75,7 @@ class Scenario:
     q0: tuple | None = None
     qd0: tuple | None = None
     friction_law: str = "datasheet"
+    friction_given: tuple | None = None
     range_scale: float = 1.0
     friction_freq: float = 10.0
     fq_freq: float = 3.0
@@ -92,7 +96,8 @@ class Scenario:
                            for t in self.trajectories],
             "initial": {"q": None if self.q0 is None else list(self.q0),
                         "qd": None if self.qd0 is None else list(self.qd0)},
-            "friction": {"law": self.friction_law, "range_scale": self.range_scale,
+            "friction": {"law": self.friction_law, "given": self.friction_given,
+                         "range_scale": self.range_scale,
                          "freq": self.friction_freq, "fq_freq": self.fq_freq},
             "sensor": {**dict(self.sensor), "ripple_mode": self.ripple_mode,
                        "ripple_per_rev": self.ripple_per_rev,
@@ -199,8 +204,17 @@ def parse_scenario(config: RobotConfig, overrides: Mapping | None = None) -> Sce
 
     ff = f.sub("friction", {})
     law = ff.string("law", "datasheet")
-    if law != "datasheet":
-        ff.fail("law", law, "expected 'datasheet' (the section 4 law from each datasheet range)")
+    given = None
+    if law == "given":
+        pairs = [ff.vector(p, 2) for p in ("b", "f_c", "f_s", "f_tau")]
+        for p, (mean, amp) in zip(("b", "f_c", "f_s", "f_tau"), pairs):
+            if mean - abs(amp) < 0:
+                ff.fail(p, [mean, amp], "mean - |amplitude| must be >= 0: friction parameters "
+                                        "are not negative")
+        given = (tuple(pairs), ff.number("f_q", 0.0, low=0, unit="N m"))
+    elif law != "datasheet":
+        ff.fail("law", law, "expected 'datasheet' (the section 4 law from each datasheet "
+                            "range) or 'given' (values in the scenario)")
     range_scale = ff.number("range_scale", 1.0, low=0)
     freq = ff.number("freq", 10.0, low=0, unit="1/rad")
     fq_freq = ff.number("fq_freq", 3.0, low=0, unit="1/rad")
@@ -240,7 +254,7 @@ def parse_scenario(config: RobotConfig, overrides: Mapping | None = None) -> Sce
         raise ConfigError(*origin(("transient",)), transient,
                           f"must be shorter than the duration {duration:g} s")
     return Scenario(config, duration, rate, int(substeps), variant, preset, target, trajs, q0,
-                    qd0, law, range_scale, freq, fq_freq, sensor, ripple_mode, per_rev,
+                    qd0, law, given, range_scale, freq, fq_freq, sensor, ripple_mode, per_rev,
                     ripple_frequency, payload, int(seed), transient)
 
 

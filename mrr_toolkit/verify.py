@@ -69,7 +69,14 @@ def _sensor_models(s: Scenario, robot: RobotModel) -> tuple:
 
 
 def scenario_friction(s: Scenario, robot: RobotModel) -> tuple:
-    """The true friction of the scenario: the section 4 law from each datasheet range."""
+    """The true friction of the scenario: the section 4 law from each datasheet range, or the
+    values the scenario gives (the same on every joint)."""
+    if s.friction_given is not None:
+        pairs, fq = s.friction_given
+        f = TrueFriction(tuple(p[0] for p in pairs),
+                         tuple(p[1] * s.range_scale for p in pairs), (s.friction_freq,) * 4,
+                         (0.0,) * 4, fq, s.fq_freq, 0.0)
+        return (f,) * robot.n
     out = []
     for sheet in robot.modules:
         f = paper_friction(sheet.friction, s.friction_freq, s.fq_freq)

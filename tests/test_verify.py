@@ -148,3 +148,21 @@ def test_scenario_sensor_values_enter_the_predicted_bound(tmp_path, capsys):
     a, b = json.loads(ideal.read_text()), json.loads(worse.read_text())
     for ja, jb in zip(a["joints"], b["joints"]):
         assert jb["predicted_bound"] > ja["predicted_bound"]
+
+
+def test_friction_given_in_the_scenario(tmp_path):
+    data = robot_data("paper_planar3")
+    data["scenario"] = {"duration": 2.0, "friction": {
+        "law": "given", "b": [1.5, 0.3], "f_c": [3.5, 0.7], "f_s": [5.0, 1.0],
+        "f_tau": [100.0, 20.0], "f_q": 0.5}}
+    same = write_yaml(tmp_path / "same.yaml", data)
+    a, b = tmp_path / "a.json", tmp_path / "b.json"
+    assert run_script(["verify", str(same), "--json", str(a)]).code == 0
+    assert run_script(["verify", "--duration", "2", "--json", str(b)]).code == 0
+    # The paper's friction written out equals the one built from the datasheet ranges.
+    assert [j["max_abs_error"] for j in json.loads(a.read_text())["joints"]] == \
+        [j["max_abs_error"] for j in json.loads(b.read_text())["joints"]]
+    data["scenario"]["friction"]["f_s"] = [9.0, 1.0]
+    outside = write_yaml(tmp_path / "outside.yaml", data)
+    r = run_script(["verify", str(outside)])
+    assert r.code == 1 and "true f_s varies over [8, 10]" in r.out
