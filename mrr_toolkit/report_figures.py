@@ -59,12 +59,13 @@ def _figure(width: float, height: float):
     return Figure(figsize=(width, height), layout="constrained")
 
 
-def _svg(fig, name: str) -> str:
+def _svg(fig, name: str, tight: bool = False) -> str:
     import matplotlib  # noqa: PLC0415
 
     buf = io.StringIO()
+    extra = {"bbox_inches": "tight", "pad_inches": 0.05} if tight else {}
     with matplotlib.rc_context({"svg.hashsalt": f"mrr-{name}"}):
-        fig.savefig(buf, format="svg", metadata={"Date": None, "Creator": None})
+        fig.savefig(buf, format="svg", metadata={"Date": None, "Creator": None}, **extra)
     return buf.getvalue()
 
 
@@ -159,7 +160,7 @@ def configuration_sketch(robot, q) -> str:
                        Line2D([], [], color=ROTOR_AXIS_COLOR, linewidth=1,
                               label="rotor axes z_mi (tilt x10)")],
               loc="upper left", frameon=False)
-    return _svg(fig, "robot")
+    return _svg(fig, "robot", tight=True)
 
 
 # ------------------------------------------------------------------------------ verification
@@ -271,5 +272,6 @@ def sweep_figure(parameter: str, unit: str, values, t_runs, e_runs, joint: int, 
     right.set_xlabel(f"{parameter} [{label_unit}]" if label_unit else parameter)
     right.set_ylabel("max |e| [rad]")
     right.set_title("worst error (dashed: bound)", loc="left")
-    right.legend(frameon=False, fontsize=7, ncols=2 if len(names) > 4 else 1)
+    handles, labels = right.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside right upper", frameon=False, fontsize=7)
     return _svg(fig, f"sweep-{parameter}")

@@ -442,6 +442,16 @@ def _sweep_section(d: dict) -> Section:
             rows.append((T(entry["parameter"]), N(d, f"{p}.value"),
                          T(run["verdict"].upper(), "ok" if ok else "bad"),
                          *(N(d, f"{p}.max_abs_error.{i}", "e") for i in range(len(sw["joints"])))))
+    effects = []
+    for entry in sw["parameters"]:
+        base = entry["runs"][0]["max_abs_error"]
+        ratios = [e / b for r in entry["runs"] for e, b in zip(r["max_abs_error"], base) if b > 0]
+        if ratios:
+            top = max(ratios, key=lambda x: abs(x - 1))
+            effects.append(f"{entry['parameter']} {100 * (top - 1):+.0f} %")
+    if effects:
+        s.blocks.append(Para("Largest change of a joint's worst error against the first value of "
+                             f"its sweep: {', '.join(effects)}."))
     s.blocks.append(Table("table-sweep", "Worst tracking error per joint [rad] for each sensor "
                           "value (units: ripple and nonlinearity fractions, delay s)",
                           ("parameter", "value", "verdict",
@@ -467,8 +477,8 @@ def _reconfiguration_section(d: dict) -> Section:
         redo = [f"{j['name']} ({j['status']})" for j in case["joints"]
                 if j["status"] != "unchanged"]
         keep = [j["name"] for j in case["joints"] if j["status"] == "unchanged"]
-        s.blocks.append(Para(f"New design needed for: {', '.join(redo) or 'none'}; keep their "
-                             f"gains and bounds: {', '.join(keep) or 'none'}."))
+        s.blocks.append(Para(f"Bounds or gains to re-derive: {', '.join(redo) or 'none'}. "
+                             f"Unchanged, bit for bit: {', '.join(keep) or 'none'}."))
         if below:
             s.blocks.append(Para(
                 f"Below the change ({', '.join(below)}): "
@@ -487,7 +497,8 @@ def _reconfiguration_section(d: dict) -> Section:
                          Cell(f"{fmt(before, 'e')} → {fmt(after, 'e')}",
                               (f"{p}.predicted_bound",), True),
                          Cell(f"{fmt(lb)} → {fmt(la)}", (f"{p}.lambda",), True)))
-        s.blocks.append(Table(f"table-reconf-{case['name']}", case["title"],
+        s.blocks.append(Table(f"table-reconf-{case['name']}", "Per joint, this robot → the "
+                              "changed one",
                               ("joint", "status", "what changed", "|e| ≤ before → after [rad]",
                                "λ before → after [1/s]"), tuple(rows)))
     return s
@@ -580,6 +591,7 @@ td.src-datasheet { color:#1f5fa8; } td.src-derived { color:#5b3fa8; }
 td.src-remainder { color:#9a6700; } td.src-sensor { color:#0f7b7b; }
 figure { margin:14px 0 22px; }
 figure svg.fig { display:block; width:100%; max-width:920px; height:auto; }
+#fig-robot svg.fig { max-width:640px; }
 figcaption { color:var(--muted); font-size:13px; max-width:920px; margin-top:4px; }
 p.link { background:var(--band); padding:8px 12px; border-radius:6px; display:inline-block; }
 code { font-family:"DejaVu Sans Mono", ui-monospace, monospace; font-size:.92em;
