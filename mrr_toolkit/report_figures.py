@@ -84,8 +84,13 @@ def _grid(n: int) -> tuple[int, int]:
     return math.ceil(n / cols), cols
 
 
-def inline_svg(svg: str, label: str) -> str:
-    """``svg`` as an element of an HTML page: prolog, doctype and metadata dropped, sized by CSS."""
+def inline_svg(svg: str, label: str, prefix: str) -> str:
+    """``svg`` as an element of an HTML page: prolog, doctype and metadata dropped, sized by CSS,
+    every element id (and every reference to one) prefixed with ``prefix`` so that the figures of
+    one page share none."""
+    svg = re.sub(r'(\sid=")([^"]+)"', rf'\1{prefix}-\2"', svg)
+    svg = re.sub(r'(\s(?:xlink:)?href="#)([^"]+)"', rf'\1{prefix}-\2"', svg)
+    svg = re.sub(r"url\(#([^)]+)\)", rf"url(#{prefix}-\1)", svg)
     svg = re.sub(r"<\?xml[^>]*\?>\s*", "", svg)
     svg = re.sub(r"<!DOCTYPE[^>]*>\s*", "", svg)
     svg = re.sub(r"<metadata>.*?</metadata>\s*", "", svg, flags=re.S)

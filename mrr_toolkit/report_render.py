@@ -669,7 +669,7 @@ def render_html(report) -> str:
             elif isinstance(block, Fig) and block.name in figures:
                 f = figures[block.name]
                 out.append(f'<figure id="fig-{f.name}">'
-                           f"{inline_svg(f.svg, html.escape(f.title, quote=True))}"
+                           f"{inline_svg(f.svg, html.escape(f.title, quote=True), f.name)}"
                            f"<figcaption><b>{html.escape(f.title)}.</b> "
                            f"{html_text(f.caption)}</figcaption></figure>")
         out.append("</section>")

@@ -42,7 +42,8 @@ class Page(html.parser.HTMLParser):
 
     def __init__(self):
         super().__init__(convert_charrefs=True)
-        self.ids: dict[str, str] = {}
+        self.ids: dict[str, str] = {}  # outside the figures: id -> tag
+        self.all_ids: list[str] = []
         self.refs: list[tuple[str, str, str]] = []  # (tag, attribute, value)
         self.cells: list[tuple[str, str]] = []  # (data-key, text)
         self.tables: dict[str, list[list[str]]] = {}
@@ -61,8 +62,10 @@ class Page(html.parser.HTMLParser):
         if tag not in ("meta", "br", "path", "use", "stop", "rect", "circle", "line", "polyline",
                        "polygon", "ellipse", "image"):
             self._stack.append(tag)
-        if "id" in a and not self._figure:
-            self.ids.setdefault(a["id"], tag)
+        if "id" in a:
+            self.all_ids.append(a["id"])
+            if not self._figure:
+                self.ids.setdefault(a["id"], tag)
         for name, value in attrs:
             if name in ("src", "href", "xlink:href", "action", "data", "poster", "srcset") \
                     or (name == "style" and "url(" in (value or "")):
@@ -224,9 +227,11 @@ def test_html_references_nothing_external(planar):
     assert siblings == {"view.html"}  # allowed: a relative link to the page written beside it
     assert (out / "view.html").is_file()
     assert "@import" not in text and not re.search(r"url\(\s*['\"]?(https?:)?//", text)
-    for _, _, value in page.refs:
-        if value.startswith("#"):
-            assert value[1:] in page.ids or value[1:] in text, value  # no dangling anchor
+    # ids are unique across the page (the figures' own included), and every fragment resolves
+    assert len(page.all_ids) == len(set(page.all_ids))
+    fragments = [v[1:] for _, _, v in page.refs if v.startswith("#")]
+    fragments += re.findall(r"url\(#([^)]+)\)", text)
+    assert fragments and set(fragments) <= set(page.all_ids)
 
 
 def test_numbers_equal_those_of_bounds_and_verify_json(planar, planar_json, cli, tmp_path):
