@@ -271,8 +271,8 @@ def _sweep_run(scenario: Scenario):
 def sensor_sweep(s: Scenario, overrides: dict, on_done: Callable[[], None] | None = None,
                  workers: int | None = None):
     """Verify the scenario with every module's sensor ripple, nonlinearity, delay replaced by each
-    value of :data:`SWEEP` (the gains and bounds stay those of the datasheet sensor, as with
-    ``mrr-config verify --sensor-ripple X``). Returns (JSON-ready summary, time series)."""
+    value of :data:`SWEEP`, as ``mrr-config verify --sensor-ripple X`` does (gains and bounds
+    derived for that sensor). Returns (JSON-ready summary, time series)."""
     jobs = []
     for axis in SWEEP:
         for v in axis.values:
@@ -350,7 +350,7 @@ def make_figures(setup, run, verdict: dict, sweep: dict | None, series) -> tuple
                                 [t for t, _ in series[axis.parameter]],
                                 [e for _, e in series[axis.parameter]], joint, names,
                                 [r["max_abs_error"] for r in entry["runs"]],
-                                entry["runs"][0]["predicted_bound"], axis.display_scale,
+                                [r["predicted_bound"] for r in entry["runs"]], axis.display_scale,
                                 axis.display_unit)))
     return tuple(figs)
 
@@ -366,10 +366,12 @@ def export_view(robot) -> str:
 
 # ---------------------------------------------------------------------------------- commands
 def _default_reference(s: Scenario) -> bool:
+    """Whether the scenario designs with what ``mrr-config bounds`` assumes: the paper's
+    reference, no initial error, the datasheet sensors."""
     from .trajectory import CosineReference  # noqa: PLC0415
 
     return (all(t == CosineReference() for t in s.trajectories) and s.q0 is None
-            and s.qd0 is None)
+            and s.qd0 is None and not s.sensor)
 
 
 def commands_for(config_arg: str | None, catalog: str | None, s: Scenario,

@@ -248,14 +248,14 @@ def sensor_figure(t, tau_s, tau_s_meas, names) -> str:
 def sweep_figure(parameter: str, unit: str, values, t_runs, e_runs, joint: int, names,
                  max_errors, bounds, display_scale: float = 1.0, display_unit: str = "") -> str:
     """Left: e(t) of joint ``joint`` for every value (Fig. 3-5); right: max|e| of every joint
-    against the value, with the predicted bounds (dashed)."""
+    against the value, with its predicted bound at that value (``bounds[k][i]``, dashed)."""
     from matplotlib import colormaps  # noqa: PLC0415
 
     cmap = colormaps["viridis"]
     fig = _figure(7.6, 3.0)
     left, right = fig.subplots(1, 2, width_ratios=(1.35, 1))
     every_e = [float(np.max(np.abs(e[:, joint]))) for e in e_runs if len(e)]
-    scale, aunit = _scale(every_e + [bounds[joint]])
+    scale, aunit = _scale(every_e + [b[joint] for b in bounds])
     shown = [v * display_scale for v in values]
     label_unit = display_unit or unit
     for k, (t, e, v) in enumerate(zip(t_runs, e_runs, shown)):
@@ -272,7 +272,7 @@ def sweep_figure(parameter: str, unit: str, values, t_runs, e_runs, joint: int, 
     for i, name in enumerate(names):
         y = [max_errors[k][i] for k in range(len(values))]
         right.plot(shown, y, marker="o", markersize=3.5, color=color(i), label=name)
-        right.axhline(bounds[i], color=color(i), linestyle="--", linewidth=0.8)
+        right.plot(shown, [b[i] for b in bounds], color=color(i), linestyle="--", linewidth=0.8)
     right.set_yscale("log")
     right.set_xlabel(f"{parameter} [{label_unit}]" if label_unit else parameter)
     right.set_ylabel("max |e| [rad]")

@@ -428,12 +428,12 @@ def _sweep_section(d: dict) -> Section:
                              "sensor ripple, nonlinearity and delay (the paper's Fig. 3-5)."))
         return s
     s.blocks.append(Para(
-        "Each run replaces every module's sensor ripple, nonlinearity or delay by the value shown "
-        "(as `mrr-config verify --sensor-ripple X` does); gains and predicted bounds stay those "
-        "designed from the datasheet sensor, so a run that exceeds them shows what a sensor worse "
-        "than its datasheet costs. Ripple is a fraction of the "
+        "Each run replaces every module's sensor ripple, nonlinearity or delay by the value shown, "
+        "as `mrr-config verify --sensor-ripple X` does, and is checked against the bound derived "
+        "for that sensor: ripple and nonlinearity enter it through the sensor error d, the delay "
+        "does not (the run measures its effect). Ripple is a fraction of the "
         f"{'reading' if sw['ripple_mode'] == 'reading' else 'full scale'}, nonlinearity a "
-        "fraction of full scale; the delay is not in the bound."))
+        "fraction of full scale."))
     rows = []
     for a, entry in enumerate(sw["parameters"]):
         for r, run in enumerate(entry["runs"]):
@@ -441,7 +441,10 @@ def _sweep_section(d: dict) -> Section:
             ok = run["verdict"] == "pass"
             rows.append((T(entry["parameter"]), N(d, f"{p}.value"),
                          T(run["verdict"].upper(), "ok" if ok else "bad"),
-                         *(N(d, f"{p}.max_abs_error.{i}", "e") for i in range(len(sw["joints"])))))
+                         *(Cell(f"{fmt(run['max_abs_error'][i], 'e')} / "
+                                f"{fmt(run['predicted_bound'][i], 'e')}",
+                                (f"{p}.max_abs_error.{i}", f"{p}.predicted_bound.{i}"), True)
+                           for i in range(len(sw["joints"])))))
     effects = []
     for entry in sw["parameters"]:
         base = entry["runs"][0]["max_abs_error"]
@@ -452,10 +455,11 @@ def _sweep_section(d: dict) -> Section:
     if effects:
         s.blocks.append(Para("Largest change of a joint's worst error against the first value of "
                              f"its sweep: {', '.join(effects)}."))
-    s.blocks.append(Table("table-sweep", "Worst tracking error per joint [rad] for each sensor "
-                          "value (units: ripple and nonlinearity fractions, delay s)",
+    s.blocks.append(Table("table-sweep", "Worst tracking error / predicted bound per joint [rad] "
+                          "for each sensor value (ripple and nonlinearity as fractions, delay "
+                          "in s)",
                           ("parameter", "value", "verdict",
-                           *(f"max |e| {n}" for n in sw["joints"])), tuple(rows)))
+                           *(f"{n}: max |e| / bound" for n in sw["joints"])), tuple(rows)))
     s.blocks += [Fig(f"sweep_{e['parameter']}") for e in sw["parameters"]]
     return s
 

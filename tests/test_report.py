@@ -356,8 +356,13 @@ def test_sensor_sweep_and_samples(cli, tmp_path):
     one = tmp_path / "v.json"
     assert cli(["verify", "--duration", "1", "--sensor-ripple", "0.05", "--json",
                 str(one)]).code == 0
-    assert ripple["runs"][k]["max_abs_error"] == [
-        j["max_abs_error"] for j in json.loads(one.read_text(encoding="utf-8"))["joints"]]
+    alone = json.loads(one.read_text(encoding="utf-8"))
+    assert ripple["runs"][k]["max_abs_error"] == [j["max_abs_error"] for j in alone["joints"]]
+    assert ripple["runs"][k]["predicted_bound"] == [j["predicted_bound"] for j in alone["joints"]]
+    # ripple enters the bound through the sensor error, the delay does not
+    assert ripple["runs"][k]["predicted_bound"][0] > ripple["runs"][0]["predicted_bound"][0]
+    delay = sweep["parameters"][2]
+    assert delay["runs"][-1]["predicted_bound"] == delay["runs"][0]["predicted_bound"]
     worst = tmp_path / "w.json"
     assert cli(["verify", "--duration", "1", "--samples", "2", "--json", str(worst)]).code == 0
     assert without_wall_time(data["verify"]) == without_wall_time(
