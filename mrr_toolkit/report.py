@@ -264,15 +264,20 @@ def reconfiguration(s: Scenario, bounds: dict) -> dict:
 
 # ------------------------------------------------------------------------------ sensor sweep
 def _sweep_run(scenario: Scenario):
-    verdict, _, run = verify(scenario)
-    return verdict.as_dict(), run.t, run.e
+    """(verdict dict or None, why it could not be designed or None, t, e) of one sweep point."""
+    try:
+        verdict, _, run = verify(scenario)
+    except MRRError as exc:  # e.g. auto gains cannot meet the target with this sensor
+        return None, str(exc), np.zeros(0), np.zeros((0, len(scenario.config.joint_modules)))
+    return verdict.as_dict(), None, run.t, run.e
 
 
 def sensor_sweep(s: Scenario, overrides: dict, on_done: Callable[[], None] | None = None,
                  workers: int | None = None):
     """Verify the scenario with every module's sensor ripple, nonlinearity, delay replaced by each
     value of :data:`SWEEP`, as ``mrr-config verify --sensor-ripple X`` does (gains and bounds
-    derived for that sensor). Returns (JSON-ready summary, time series)."""
+    derived for that sensor; a point whose gains cannot be designed is reported ``infeasible``
+    with the reason). Returns (JSON-ready summary, time series)."""
     jobs = []
     for axis in SWEEP:
         for v in axis.values:
@@ -297,12 +302,17 @@ def sensor_sweep(s: Scenario, overrides: dict, on_done: Callable[[], None] | Non
         runs = []
         series[axis.parameter] = []
         for v in axis.values:
-            verdict, t, e = results[k]
+            verdict, why, t, e = results[k]
             k += 1
-            runs.append({"value": v, "verdict": verdict["verdict"],
-                         "max_abs_error": [j["max_abs_error"] for j in verdict["joints"]],
-                         "predicted_bound": [j["predicted_bound"] for j in verdict["joints"]],
-                         "reasons": verdict["reasons"]})
+            if verdict is None:
+                runs.append({"value": v, "verdict": "infeasible",
+                             "max_abs_error": [None] * len(names),
+                             "predicted_bound": [None] * len(names), "reasons": [why]})
+            else:
+                runs.append({"value": v, "verdict": verdict["verdict"],
+                             "max_abs_error": [j["max_abs_error"] for j in verdict["joints"]],
+                             "predicted_bound": [j["predicted_bound"] for j in verdict["joints"]],
+                             "reasons": verdict["reasons"]})
             series[axis.parameter].append((t, e))
         joint = 0 if axis.plotted_joint == "first" else len(names) - 1
         summary.append({"parameter": axis.parameter, "unit": axis.unit,

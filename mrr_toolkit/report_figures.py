@@ -255,7 +255,7 @@ def sweep_figure(parameter: str, unit: str, values, t_runs, e_runs, joint: int, 
     fig = _figure(7.6, 3.0)
     left, right = fig.subplots(1, 2, width_ratios=(1.35, 1))
     every_e = [float(np.max(np.abs(e[:, joint]))) for e in e_runs if len(e)]
-    scale, aunit = _scale(every_e + [b[joint] for b in bounds])
+    scale, aunit = _scale(every_e + [b[joint] for b in bounds if b[joint] is not None])
     shown = [v * display_scale for v in values]
     label_unit = display_unit or unit
     for k, (t, e, v) in enumerate(zip(t_runs, e_runs, shown)):
@@ -269,10 +269,20 @@ def sweep_figure(parameter: str, unit: str, values, t_runs, e_runs, joint: int, 
     left.set_title(f"{names[joint]} with sensor {parameter}", loc="left")
     left.margins(x=0)
     left.legend(frameon=False, fontsize=7)
+    def known(x):  # a point that could not be designed is a gap
+        return math.nan if x is None else x
+
     for i, name in enumerate(names):
-        y = [max_errors[k][i] for k in range(len(values))]
+        y = [known(max_errors[k][i]) for k in range(len(values))]
         right.plot(shown, y, marker="o", markersize=3.5, color=color(i), label=name)
-        right.plot(shown, [b[i] for b in bounds], color=color(i), linestyle="--", linewidth=0.8)
+        right.plot(shown, [known(b[i]) for b in bounds], color=color(i), linestyle="--",
+                   linewidth=0.8)
+    missing = [x for x, b in zip(shown, bounds) if all(v is None for v in b)]
+    for k, x in enumerate(missing):
+        right.axvline(x, color=BOUND_COLOR, linestyle=":", linewidth=1.2,
+                      label="no gains meet the target" if k == 0 else None)
+    span = max(shown) - min(shown) if len(shown) > 1 else 1.0
+    right.set_xlim(min(shown) - 0.05 * span, max(shown) + 0.05 * span)
     right.set_yscale("log")
     right.set_xlabel(f"{parameter} [{label_unit}]" if label_unit else parameter)
     right.set_ylabel("max |e| [rad]")

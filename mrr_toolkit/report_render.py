@@ -434,11 +434,14 @@ def _sweep_section(d: dict) -> Section:
         "does not (the run measures its effect). Ripple is a fraction of the "
         f"{'reading' if sw['ripple_mode'] == 'reading' else 'full scale'}, nonlinearity a "
         "fraction of full scale."))
-    rows = []
+    rows, infeasible = [], []
     for a, entry in enumerate(sw["parameters"]):
         for r, run in enumerate(entry["runs"]):
             p = f"sensor_sweep.parameters.{a}.runs.{r}"
             ok = run["verdict"] == "pass"
+            if run["verdict"] == "infeasible":
+                infeasible.append(f"{entry['parameter']} {fmt(run['value'])}: "
+                                  f"{run['reasons'][0]}")
             rows.append((T(entry["parameter"]), N(d, f"{p}.value"),
                          T(run["verdict"].upper(), "ok" if ok else "bad"),
                          *(Cell(f"{fmt(run['max_abs_error'][i], 'e')} / "
@@ -448,7 +451,8 @@ def _sweep_section(d: dict) -> Section:
     effects = []
     for entry in sw["parameters"]:
         base = entry["runs"][0]["max_abs_error"]
-        ratios = [e / b for r in entry["runs"] for e, b in zip(r["max_abs_error"], base) if b > 0]
+        ratios = [e / b for r in entry["runs"] for e, b in zip(r["max_abs_error"], base)
+                  if b and e is not None]
         if ratios:
             top = max(ratios, key=lambda x: abs(x - 1))
             effects.append(f"{entry['parameter']} {100 * (top - 1):+.0f} %")
@@ -460,6 +464,9 @@ def _sweep_section(d: dict) -> Section:
                           "in s)",
                           ("parameter", "value", "verdict",
                            *(f"{n}: max |e| / bound" for n in sw["joints"])), tuple(rows)))
+    if infeasible:
+        s.blocks.append(Para("No gains meet the design target with these sensors:"))
+        s.blocks.append(Bullets(tuple(infeasible), "reasons"))
     s.blocks += [Fig(f"sweep_{e['parameter']}") for e in sw["parameters"]]
     return s
 

@@ -318,7 +318,7 @@ def test_reconfiguration_section_lists_no_change_below(planar):
 # ----------------------------------------------------------------------- other robots, options
 def test_spatial_arm_report(cli, tmp_path):
     out = tmp_path / "arm"
-    result = cli(["report", "spatial_arm6", "-o", str(out), "--duration", "1"])
+    result = cli(["report", "spatial_arm6", "-o", str(out), "--duration", "1", "--sensor-sweep"])
     assert result.code == 0 and "report.html" in result.out
     data = json.loads((out / "report.json").read_text(encoding="utf-8"))
     bounds_file = tmp_path / "b.json"
@@ -333,6 +333,13 @@ def test_spatial_arm_report(cli, tmp_path):
     assert len(page.tables["table-verification"]) == 1 + 6
     assert len(page.tables["table-coupling"]) == 1 + 15 + 20  # pairs and triples of 6 joints
     assert page.svg_in["fig-tracking"] == 1
+    # a sensor 5 % worse than the datasheet: no gains reach the 1 mrad target; said, not crashed
+    ripple = data["sensor_sweep"]["parameters"][0]
+    bad = ripple["runs"][ripple["values"].index(0.05)]
+    assert bad["verdict"] == "infeasible" and "sensor" in bad["reasons"][0]
+    assert bad["max_abs_error"] == [None] * 6
+    assert ["ripple", "0.05", "INFEASIBLE"] == page.tables["table-sweep"][3][:3]
+    assert bad["reasons"][0] in (out / "report.html").read_text(encoding="utf-8")
 
 
 def test_sensor_sweep_and_samples(cli, tmp_path):
