@@ -33,6 +33,9 @@ class ConfigError(MRRError, ValueError):
             shown = shown[:77] + "..."
         super().__init__(f"{where}{field} = {shown}: {allowed}")
 
+    def __reduce__(self):  # rebuilt from its data in a worker process
+        return type(self), (self.source, self.field, self.value, self.allowed)
+
 
 class InputFileError(MRRError, OSError):
     """A file cannot be read or parsed (missing, empty, syntax error)."""
@@ -41,6 +44,12 @@ class InputFileError(MRRError, OSError):
         self.path = str(path)
         self.reason = reason
         super().__init__(f"{self.path}: {reason}")
+
+    def __reduce__(self):
+        return type(self), (self.path, self.reason)
+
+    def __str__(self) -> str:  # OSError would format its args as (errno, strerror)
+        return f"{self.path}: {self.reason}"
 
 
 class InfeasibleError(MRRError, ValueError):
@@ -51,3 +60,6 @@ class InfeasibleError(MRRError, ValueError):
         self.term = term
         self.reason = reason
         super().__init__(f"joint {joint}: {term}: {reason}")
+
+    def __reduce__(self):
+        return type(self), (self.joint, self.term, self.reason)

@@ -45,6 +45,9 @@ def add_verify_arguments(p) -> None:
                    help="scale the true friction's variation around each datasheet range's "
                         "middle (1 = the datasheet; 3 = three times its range)")
     p.add_argument("--seed", type=int, default=None)
+    p.add_argument("--report", default=None, metavar="DIR",
+                   help="also write the bound report of this scenario into DIR (as "
+                        "`mrr-config report`)")
     p.add_argument("--view", action="store_true", help="open the Meshcat view of the run")
     p.add_argument("--no-open", action="store_true", help="with --view: print the URL only")
     p.add_argument("--port", type=int, default=None, help="with --view: web port")
@@ -94,6 +97,10 @@ def verify_command(config, catalog, args) -> tuple[Verdict, SimResult]:
 
     _check_output(args.json, "JSON")
     _check_output(args.save, "run")
+    if args.report is not None:
+        from .report import check_output_dir  # noqa: PLC0415
+
+        check_output_dir(args.report)
     if args.samples < 0:
         raise ConfigError(None, "--samples", args.samples, "must be >= 0")
     scenario = load_scenario(config, overrides_from(args), catalog)
@@ -118,6 +125,12 @@ def verify_command(config, catalog, args) -> tuple[Verdict, SimResult]:
         write_atomic(args.json, json.dumps(verdict.as_dict(), indent=2) + "\n")
     if args.save is not None:
         save_run(args.save, run)
+    if args.report is not None:
+        from .report import report_command  # noqa: PLC0415
+
+        # The report runs the scenario again (with its own reconfiguration and figures); the
+        # simulation is deterministic, so its verdict is this one.
+        report_command(config, catalog, args.report, args.samples, False, overrides_from(args))
     return verdict, run
 
 

@@ -166,3 +166,14 @@ def test_friction_given_in_the_scenario(tmp_path):
     outside = write_yaml(tmp_path / "outside.yaml", data)
     r = run_script(["verify", str(outside)])
     assert r.code == 1 and "true f_s varies over [8, 10]" in r.out
+
+
+def test_verify_report_writes_the_report_of_the_same_run(tmp_path, capsys):
+    out, v = tmp_path / "rep", tmp_path / "v.json"
+    assert main(["verify", "--duration", "1", "--json", str(v), "--report", str(out)]) == 0
+    capsys.readouterr()
+    report = json.loads((out / "report.json").read_text())
+    verdict = json.loads(v.read_text())
+    for a, b in zip(report["verify"]["joints"], verdict["joints"]):
+        assert a["max_abs_error"] == b["max_abs_error"]
+    assert (out / "report.html").is_file() and (out / "report.md").is_file()
