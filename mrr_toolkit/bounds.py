@@ -182,6 +182,32 @@ def _term(lower, nominal, actual, sampled, error) -> TermRange:
                      float(w))
 
 
+def _friction_channels(nominal, rho_f: float, rho_p, v_i: float):
+    """u_u and the four regressor channels, with weights |Y_n| for |qd| <= v_i [rad/s]."""
+    y = regressor_bounds(nominal, v_i)
+    chs = [Channel("u_u", "u", 0, rho_f, 1.0)]
+    chs += [Channel(f"friction.{FRICTION_NAMES[nn]}", "p", nn, float(rho_p[nn]), float(y[nn]))
+            for nn in range(4)]
+    return chs, y
+
+
+def _coupling_channels(names, I_m: float, pairs, rho_D, triples, rho_V) -> list:
+    """The acceleration (eq. 19) and velocity (eq. 23) coupling channels of one joint.
+
+    A channel whose weight is zero (theta_hat = 0) carries no uncertainty either: its part of
+    the term is weight x D. It is left out of the bound.
+    """
+    chs = []
+    for (j, t), rd in zip(pairs, rho_D):
+        chs.append(Channel(f"accel[{names[j]}].1", "D", 0, float(rd[0]), I_m * abs(t.theta_hat)))
+        chs.append(Channel(f"accel[{names[j]}].2", "D", 1, float(rd[1]), I_m))
+    for ((k, j), t), rv in zip(triples, rho_V):
+        chs.append(Channel(f"vel[{names[k]},{names[j]}].1", "V", 0, float(rv[0]),
+                           I_m * abs(t.theta_hat)))
+        chs.append(Channel(f"vel[{names[k]},{names[j]}].2", "V", 1, float(rv[1]), I_m))
+    return [ch for ch in chs if ch.weight > 0 and ch.rho > 0]
+
+
 def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
                   target_error: float | None = None, rate: float = 1000.0,
                   initial_error=None, p1: Property1 | None = None,
@@ -239,25 +265,14 @@ def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
         rho_V = [(vel[k] * vel[j], t.theta_tilde_max * vel[k] * vel[j])
                  for (k, j), t in zip(lower_triples, triples)]
 
-        # Channels with their weights: the weights of friction need this joint's velocity bound,
-        # which needs its r bound; the ultimate bound itself does not depend on weights.
-        def channels_for(v_i: float):
-            y = regressor_bounds(sheet.friction.nominal, v_i)
-            chs = [Channel("u_u", "u", 0, rho_f, 1.0)]
-            chs += [Channel(f"friction.{FRICTION_NAMES[nn]}", "p", nn, float(rho_p[nn]),
-                            float(y[nn])) for nn in range(4)]
-            # A coupling channel whose weight is zero (theta_hat = 0) carries no uncertainty
-            # either: its part of the term is weight x D. Leave it out of the bound.
-            for (j, t), rd in zip(zip(lower_pairs, pairs), rho_D):
-                chs.append(Channel(f"accel[{names[j]}].1", "D", 0, float(rd[0]),
-                                   I_m * abs(t.theta_hat)))
-                chs.append(Channel(f"accel[{names[j]}].2", "D", 1, float(rd[1]), I_m))
-            for ((k, j), t), rv in zip(zip(lower_triples, triples), rho_V):
-                chs.append(Channel(f"vel[{names[k]},{names[j]}].1", "V", 0, float(rv[0]),
-                                   I_m * abs(t.theta_hat)))
-                chs.append(Channel(f"vel[{names[k]},{names[j]}].2", "V", 1, float(rv[1]), I_m))
-            chs = [ch for ch in chs if ch.group in ("u", "p") or (ch.weight > 0 and ch.rho > 0)]
-            return chs, y
+        # The weights of friction need this joint's velocity bound, which needs its r bound;
+        # the ultimate bound itself does not depend on weights.
+        coupling = _coupling_channels(names, I_m, zip(lower_pairs, pairs), rho_D,
+                                      zip(lower_triples, triples), rho_V)
+
+        def channels_for(v_i: float, coupling=coupling, sheet=sheet, rho_f=rho_f, rho_p=rho_p):
+            chs, y = _friction_channels(sheet.friction.nominal, rho_f, rho_p, v_i)
+            return chs + coupling, y
 
         e0, ed0 = initial_error[i]
         ref = reference[i]

@@ -60,7 +60,6 @@ def _rot(axis, clo, chi, slo, shi, vlo, vhi):
 
 def _grid(lo: np.ndarray, hi: np.ndarray, dims: list[int], budget: int):
     """Sub-boxes (B, n) lo/hi splitting ``dims`` evenly, at most ``budget`` boxes."""
-    n = lo.shape[0]
     per = max(1, int(math.floor(budget ** (1.0 / max(len(dims), 1))))) if dims else 1
     edges = {d: np.linspace(lo[d], hi[d], per + 1) for d in dims}
     cells = list(itertools.product(range(per), repeat=len(dims))) if dims else [()]

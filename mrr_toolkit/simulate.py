@@ -13,7 +13,6 @@ Pinocchio is one compiled call (:func:`_control_tick`) and one per plant step
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 

@@ -244,9 +244,10 @@ def _sample_worker(args):
     return out
 
 
-def _merge(all_checks: list, all_reasons: list, names) -> tuple:
+def _merge(all_checks: list, all_reasons: list, n: int) -> tuple:
+    """Per joint the worst of every run's checks; every run's reasons, labelled by run."""
     worst = []
-    for i, name in enumerate(names):
+    for i in range(n):
         rows = [c[i] for c in all_checks]
         pick = {f.name: (max(getattr(r, f.name) for r in rows)
                          if isinstance(getattr(rows[0], f.name), float) else getattr(rows[0], f.name))
@@ -280,7 +281,7 @@ def verify(s: Scenario, samples: int = 0, progress=None, workers: int | None = N
             for c, r in chunk:
                 all_checks.append(c)
                 all_reasons.append(r)
-    worst, reasons = _merge(all_checks, all_reasons, setup.robot.joint_names)
+    worst, reasons = _merge(all_checks, all_reasons, setup.robot.n)
     sim_s = float(run.t[-1]) if len(run.t) else 0.0
     verdict = Verdict(setup.robot.name, not reasons, tuple(reasons), tuple(worst), s.summary(),
                       time.perf_counter() - start, samples, sim_s * (1 + samples))
