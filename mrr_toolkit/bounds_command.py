@@ -42,7 +42,7 @@ def bounds_command(arg: str | None, catalog: str | None, preset: str | None,
                                        "rate": rate}, catalog)
         report = scenario_bounds(scenario, RobotModel.from_config(scenario.config))
     if json_path is not None:
-        from .assemble import write_atomic  # noqa: PLC0415
+        from .files import write_atomic  # noqa: PLC0415
 
         write_atomic(json_path, json.dumps(report.as_dict(), indent=2) + "\n")
     return report

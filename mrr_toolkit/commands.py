@@ -25,7 +25,8 @@ def load_robot(config: str | None, catalog: str | None = None) -> RobotConfig:
 
 def build_command(config: str | None, catalog: str | None, output: str | None) -> str:
     """``mrr-config build``: the URDF text; written atomically to ``output`` when given."""
-    from .assemble import build_urdf, write_atomic
+    from .assemble import build_urdf
+    from .files import write_atomic
 
     robot = load_robot(config, catalog)
     text = build_urdf(robot)

@@ -82,7 +82,7 @@ def save_run(path: str, run: SimResult) -> None:
     """The run as npz (the viewer's run format plus the torques), written atomically."""
     import io  # noqa: PLC0415
 
-    from .assemble import write_atomic_bytes  # noqa: PLC0415
+    from .files import write_atomic_bytes  # noqa: PLC0415
 
     buf = io.BytesIO()
     np.savez_compressed(buf, robot=np.array(run.robot), joint_names=np.array(run.joint_names),
@@ -120,7 +120,7 @@ def verify_command(config, catalog, args) -> tuple[Verdict, SimResult]:
     if bar is not None:
         bar.close()
     if args.json is not None:
-        from .assemble import write_atomic  # noqa: PLC0415
+        from .files import write_atomic  # noqa: PLC0415
 
         write_atomic(args.json, json.dumps(verdict.as_dict(), indent=2) + "\n")
     if args.save is not None:

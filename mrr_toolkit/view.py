@@ -62,7 +62,6 @@ import math
 import os
 import socket
 import sys
-import tempfile
 import threading
 import time
 import warnings
@@ -75,6 +74,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ConfigError, InputFileError, MRRError
+from .files import write_atomic_bytes
 
 HOST = "127.0.0.1"
 DEFAULT_PORT = 7000  # Meshcat's own default web port; the first free one from here is used
@@ -160,7 +160,7 @@ def save_run(path: Path | str, robot: str, joint_names, t, q, e=None) -> Path:
         arrays["e"] = np.asarray(e, dtype=float)
     buffer = io.BytesIO()
     np.savez(buffer, **arrays)
-    _write_bytes_atomic(path, buffer.getvalue())
+    write_atomic_bytes(path, buffer.getvalue())
     return path
 
 
@@ -259,21 +259,6 @@ def check_run_matches(run: Run, robot) -> None:
 
 def _describe(a: np.ndarray) -> str:
     return f"dtype {a.dtype} shape {a.shape}"
-
-
-def _write_bytes_atomic(path: Path, data: bytes) -> None:
-    directory = path.parent if str(path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the usual mode
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 # ----------------------------------------------------------------------------------- axis arrows
@@ -1036,7 +1021,7 @@ def export_html(path: Path | str, vis) -> Path:
     """
     path = Path(path)
     _check_output(path)
-    _write_bytes_atomic(path, vis.static_html().encode("utf-8"))
+    write_atomic_bytes(path, vis.static_html().encode("utf-8"))
     return path
 
 

@@ -18,7 +18,8 @@ import numpy as np
 import pytest
 from conftest import robot_data, write_yaml
 
-from mrr_toolkit.assemble import build_urdf, write_atomic
+from mrr_toolkit.assemble import build_urdf
+from mrr_toolkit.files import write_atomic
 from mrr_toolkit.catalog import load_catalog
 from mrr_toolkit.config import load_config, parse_config
 from mrr_toolkit.resources import robots_dir
