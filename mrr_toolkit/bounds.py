@@ -44,6 +44,7 @@ from .gains import PAPER_GAINS, Channel, Gains, auto_gains, epsilon_of, robust_g
 from .gains import lambda_ceiling, loop_gain_ceiling
 from .intervals import certified_ranges
 from .model import RobotModel
+from .sensor_load import reference_sensor_load
 from .trajectory import CosineReference
 
 #: Sensor noise enters the bound at this many standard deviations (white noise is unbounded).
@@ -134,11 +135,13 @@ class BoundsReport:
     target_error: float | None
     rate: float
     property1_holds: bool
+    sensor_load: tuple = ()
 
     def as_dict(self) -> dict:
         return {"robot": self.robot, "preset": self.preset, "target_error": self.target_error,
                 "control_rate": self.rate, "property1_holds": self.property1_holds,
-                "joints": [j.as_dict() for j in self.joints]}
+                "joints": [j.as_dict() for j in self.joints],
+                "sensor_load": [s.as_dict() for s in self.sensor_load]}
 
 
 @dataclass(frozen=True)
@@ -211,7 +214,7 @@ def _coupling_channels(names, I_m: float, pairs, rho_D, triples, rho_V) -> list:
 def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
                   target_error: float | None = None, rate: float = 1000.0,
                   initial_error=None, p1: Property1 | None = None,
-                  sensors=None) -> BoundsReport:
+                  sensors=None, duration: float | None = None) -> BoundsReport:
     """Bounds, gains and predicted tracking bounds of every joint, from the base up.
 
     Args:
@@ -223,6 +226,8 @@ def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
         initial_error: per joint (e0 [rad], e_dot0 [rad/s]) (default zeros).
         sensors: per joint, the :class:`SensorSpec` the robot runs with, when it is not the
             datasheet's (a scenario's sensor values).
+        duration: [s] when given, the sensor load along the reference over that time is added
+            (:mod:`mrr_toolkit.sensor_load`): the one result that depends on modules above.
     """
     if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0):
         raise ConfigError(None, "rate", rate, "the control rate must be > 0 Hz")
@@ -330,4 +335,6 @@ def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
                                   r_bar, r_bar / lam, r_paper, float(vel[i]), float(acc[i]),
                                   loop, loop_gain_ceiling(rate), tuple(notes)))
     holds = bool(np.all(np.abs(np.r_[p1.actual[0].ravel(), p1.actual[1].ravel()]) <= 1 + 1e-12))
-    return BoundsReport(robot.name, tuple(joints), preset, target_error, float(rate), holds)
+    load = () if duration is None else reference_sensor_load(robot, reference, duration)
+    return BoundsReport(robot.name, tuple(joints), preset, target_error, float(rate), holds,
+                        load)

@@ -33,7 +33,7 @@ def bounds_command(arg: str | None, catalog: str | None, preset: str | None,
         model = RobotModel.from_urdf(arg)
         report = derive_bounds(model, preset="auto" if target_error is not None else
                                (preset or "paper"), target_error=target_error,
-                               rate=rate if rate is not None else 1000.0)
+                               rate=rate if rate is not None else 1000.0, duration=18.0)
     else:
         from .scenario import load_scenario  # noqa: PLC0415
         from .verify import scenario_bounds  # noqa: PLC0415
@@ -88,7 +88,16 @@ def format_bounds_table(report: BoundsReport) -> str:
             lines.append(f"  z_m{j.name}^T (z_{t.lower[0]} x z_{t.lower[1]}): "
                          f"[{_f(t.certified[0]):+.4f}, {_f(t.certified[1]):+.4f}] "
                          f"({_f(t.sampled[0]):+.4f}, {_f(t.sampled[1]):+.4f})")
+    if report.sensor_load:
+        lines.append("")
+        lines.append("torque sensor load along the reference (depends on the modules above): "
+                     + ", ".join(f"{s.name} {s.max_torque:.4g}/{s.full_scale:g} N m"
+                                 for s in report.sensor_load))
     notes = [f"  {j.name}: {n}" for j in report.joints for n in j.notes]
+    notes += [f"  {s.name}: the reference loads its torque sensor to {s.max_torque:.4g} N m at "
+              f"t = {s.time:.3g} s, beyond its {s.full_scale:g} N m full scale: the modules "
+              f"above are too heavy or fast for it" for s in report.sensor_load
+              if not s.within_range]
     if notes:
         lines += ["", "notes:", *notes]
     return "\n".join(lines) + "\n"

@@ -99,7 +99,8 @@ def scenario_bounds(s: Scenario, robot: RobotModel) -> BoundsReport:
     return derive_bounds(robot, reference=s.trajectories, preset=s.preset,
                          target_error=s.target_error, rate=s.rate,
                          initial_error=initial_error(s, robot.n),
-                         sensors=[m.spec for m in _sensor_models(s, robot)])
+                         sensors=[m.spec for m in _sensor_models(s, robot)],
+                         duration=s.duration)
 
 
 def prepare(s: Scenario, robot: RobotModel | None = None) -> Setup:

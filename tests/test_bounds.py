@@ -162,3 +162,24 @@ def test_changing_a_mounting_changes_nothing_below_it(k):
     below = k - 1  # modules[k] is joint k (modules[0] is the base): joints 1..k-1 are below it
     _compare_below(a, b, below)
     assert any(ja.as_dict() != jb.as_dict() for ja, jb in zip(a.joints[below:], b.joints[below:]))
+
+
+def test_sensor_load_is_what_a_module_on_top_changes_below():
+    """The bounds below do not move when a module is added, but the sensors below carry it: the
+    paper robot's j1 sensor (200 N m) is within range with three modules and not with four."""
+    from mrr_toolkit.sensor_load import reference_sensor_load
+    from mrr_toolkit.trajectory import CosineReference
+
+    three = _model(robot_data("paper_planar3"))
+    data = robot_data("paper_planar3")
+    data["modules"].append({"type": "paper_joint_3", "id": "j4"})
+    four = _model(data)
+    a = reference_sensor_load(three, [CosineReference()] * 3, 18.0)
+    b = reference_sensor_load(four, [CosineReference()] * 4, 18.0)
+    assert all(s.within_range for s in a)
+    assert not b[0].within_range and b[0].max_torque > 200.0
+    assert all(x.max_torque < y.max_torque for x, y in zip(a, b))
+    # Oracle: at rest (t = 0) only the reference acceleration acts; the peak is no smaller.
+    q = np.zeros(3)
+    start = three.sensor_torques(q, q, np.full(3, (math.pi / 3) ** 2))
+    assert np.all([s.max_torque >= abs(v) - 1e-9 for s, v in zip(a, start)])

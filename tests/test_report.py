@@ -324,7 +324,12 @@ def test_spatial_arm_report(cli, tmp_path):
     bounds_file = tmp_path / "b.json"
     assert cli(["bounds", "spatial_arm6", "--target-error", "0.001", "--json",
                 str(bounds_file)]).code == 0
-    assert data["bounds"] == json.loads(bounds_file.read_text(encoding="utf-8"))
+    bounds = json.loads(bounds_file.read_text(encoding="utf-8"))
+    # The sensor load is taken over the run's horizon: 1 s here, the scenario's 18 s there.
+    report_load, cli_load = data["bounds"].pop("sensor_load"), bounds.pop("sensor_load")
+    assert data["bounds"] == bounds
+    assert [s["name"] for s in report_load] == [s["name"] for s in cli_load]
+    assert all(a["max_torque"] <= b["max_torque"] for a, b in zip(report_load, cli_load))
     assert data["commands"]["bounds"] == "mrr-config bounds spatial_arm6 --target-error 0.001"
     cases = {c["name"]: c for c in data["reconfiguration"]["cases"]}
     assert cases["remount_j6"]["below_unchanged"] and cases["add_on_top"]["below_unchanged"]
