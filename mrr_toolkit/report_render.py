@@ -478,6 +478,22 @@ def _reconfiguration_section(d: dict) -> Section:
         "Joint i's gains and bounds depend only on its own module and the joints below it. To "
         "show which modules would need new gains, the bounds are re-derived here for changed "
         "robots and compared with this robot's, joint by joint, bit for bit."))
+    load = d["bounds"].get("sensor_load") or []
+    if load:
+        s.blocks.append(Para(
+            "What a module added on top does change below it is the load on the torque sensors: "
+            "each carries everything outboard of it, and a sensor driven past its full scale "
+            "clips the signal eq. (7) feeds back. Peak |τ_s| of the exact plant along this "
+            "robot's reference:"))
+        rows = tuple(
+            (T(f"**{x['name']}**"), N(d, f"bounds.sensor_load.{i}.max_torque", "g"),
+             N(d, f"bounds.sensor_load.{i}.full_scale", "g"),
+             N(d, f"bounds.sensor_load.{i}.time", "g"),
+             T("yes" if x["within_range"] else "NO", "ok" if x["within_range"] else "bad"))
+            for i, x in enumerate(load))
+        s.blocks.append(Table("table-sensor-load", "Torque-sensor load along the reference",
+                              ("joint", "peak |τ_s| [N m]", "full scale [N m]", "at t [s]",
+                               "within range"), rows))
     for c, case in enumerate(rc["cases"]):
         s.blocks.append(Heading(case["title"], f"reconf-{case['name']}"))
         s.blocks.append(Para(f"Change: {case['change']}."))
