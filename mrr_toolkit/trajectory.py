@@ -14,7 +14,26 @@ import numpy as np
 
 
 @dataclass(frozen=True)
-class CosineReference:
+class _Harmonic:
+    """Shared by the harmonic references: amplitude [rad], omega [rad/s], offset [rad]."""
+
+    amplitude: float
+    omega: float
+    offset: float = 0.0
+
+    @property
+    def qd_max(self) -> float:
+        """max |qd_d| [rad/s]."""
+        return abs(self.amplitude) * self.omega
+
+    @property
+    def qdd_max(self) -> float:
+        """max |qdd_d| [rad/s^2]."""
+        return abs(self.amplitude) * self.omega ** 2
+
+
+@dataclass(frozen=True)
+class CosineReference(_Harmonic):
     """The paper's reference, section 4: q_d = offset + amplitude (1 - cos(omega t)).
 
     Attributes:
@@ -25,15 +44,6 @@ class CosineReference:
 
     amplitude: float = 1.0
     omega: float = math.pi / 3
-    offset: float = 0.0
-
-    @property
-    def qd_max(self) -> float:
-        return abs(self.amplitude) * self.omega
-
-    @property
-    def qdd_max(self) -> float:
-        return abs(self.amplitude) * self.omega ** 2
 
     def evaluate(self, t):
         t = np.asarray(t, float)
@@ -73,20 +83,11 @@ class QuinticReference:
 
 
 @dataclass(frozen=True)
-class SineReference:
+class SineReference(_Harmonic):
     """q_d = offset + amplitude sin(omega t)."""
 
     amplitude: float = 0.5
     omega: float = 1.0
-    offset: float = 0.0
-
-    @property
-    def qd_max(self) -> float:
-        return abs(self.amplitude) * self.omega
-
-    @property
-    def qdd_max(self) -> float:
-        return abs(self.amplitude) * self.omega ** 2
 
     def evaluate(self, t):
         t = np.asarray(t, float)
