@@ -37,7 +37,7 @@ modules:
       inertia: {ixx: 0.01, iyy: 1.0, izz: 1.0}
       geometry: {length: 1.0, radius: 0.04}
     flange: {xyz: [1.0, 0.0, 0.0], rpy: [0.0, 0.0, 0.0]}
-    joint: {axis: [0.0, 0.0, 1.0], lower: -3.14159, upper: 3.14159, velocity: 3.0, effort: 2000.0}
+    joint: {axis: [0.0, 0.0, 1.0], lower: -3.14159, upper: 3.14159, velocity: 3.0, effort: 20000.0}
     rotor:
       inertia: 0.4
       inertia_transverse: 0.2
@@ -73,7 +73,7 @@ modules:
       inertia: {ixx: 0.01, iyy: 0.8, izz: 0.8}
       geometry: {length: 1.0, radius: 0.035}
     flange: {xyz: [1.0, 0.0, 0.0], rpy: [0.0, 0.0, 0.0]}
-    joint: {axis: [0.0, 0.0, 1.0], lower: -3.14159, upper: 3.14159, velocity: 3.0, effort: 2000.0}
+    joint: {axis: [0.0, 0.0, 1.0], lower: -3.14159, upper: 3.14159, velocity: 3.0, effort: 20000.0}
     rotor:
       inertia: 0.2
       inertia_transverse: 0.1
@@ -96,7 +96,7 @@ modules:
       inertia: {ixx: 0.01, iyy: 0.6, izz: 0.6}
       geometry: {length: 1.0, radius: 0.03}
     flange: {xyz: [1.0, 0.0, 0.0], rpy: [0.0, 0.0, 0.0]}
-    joint: {axis: [0.0, 0.0, 1.0], lower: -3.14159, upper: 3.14159, velocity: 3.0, effort: 2000.0}
+    joint: {axis: [0.0, 0.0, 1.0], lower: -3.14159, upper: 3.14159, velocity: 3.0, effort: 20000.0}
     rotor:
       inertia: 0.1
       inertia_transverse: 0.05
