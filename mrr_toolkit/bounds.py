@@ -211,6 +211,23 @@ def _coupling_channels(names, I_m: float, pairs, rho_D, triples, rho_V) -> list:
     return [ch for ch in chs if ch.weight > 0 and ch.rho > 0]
 
 
+def _smallest_target(design, start: float) -> float | None:
+    """The smallest target [rad] ``design`` can meet, by bisection on a log scale above
+    ``start`` (rounded up, so that the value quoted is reachable)."""
+    lo, hi = math.log(start), 0.0
+    if design(1.0)[0] is None:
+        return None
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        if design(math.exp(mid))[0] is None:
+            lo = mid
+        else:
+            hi = mid
+    v = math.exp(hi)
+    step = 10.0 ** (math.floor(math.log10(v)) - 1)  # two significant figures, rounded up
+    return float(f"{math.ceil(v / step - 1e-9) * step:.2g}")
+
+
 def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
                   target_error: float | None = None, rate: float = 1000.0,
                   initial_error=None, p1: Property1 | None = None,
@@ -263,7 +280,11 @@ def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
 
         F_c, rho_p, F_max = parameter_split(sheet.friction)
         remainder = linearisation_remainder_bound(sheet.friction)
-        rho_f = sheet.friction.rho_f + remainder
+        # At rest eq. (4) is set-valued: the friction holding a stuck joint can be anything up to
+        # f_c + f_s, while the regressor Y(0) and the nominal model's sgn(0) are zero. Nothing
+        # but u_u covers it, so it joins rho_f (without it the bound fails at reversals).
+        stiction = sheet.friction.high.f_c + sheet.friction.high.f_s
+        rho_f = sheet.friction.rho_f + remainder + stiction
         sensor = sheet.sensor if sensors is None else sensors[i]
         d = sensor_error_bound(sensor) / gamma  # motor side
         rho_D = [(acc[j], t.theta_tilde_max * acc[j]) for j, t in zip(lower_pairs, pairs)]
@@ -284,12 +305,21 @@ def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
         if preset == "paper":
             gains = PAPER_GAINS
         else:
-            lam_guess = lambda_ceiling(rate)
-            r_guess = max(abs(ed0 + lam_guess * e0), lam_guess * target_error)
-            chs, _ = channels_for(ref.qd_max + 2 * r_guess + lam_guess * abs(e0))
-            gains, why = auto_gains(chs, M, d, target_error, rate)
+            def design(target, ref=ref, e0=e0, ed0=ed0, M=M, d=d, channels_for=channels_for):
+                lam_guess = lambda_ceiling(rate)
+                r_guess = max(abs(ed0 + lam_guess * e0), lam_guess * target)
+                chs, _ = channels_for(ref.qd_max + 2 * r_guess + lam_guess * abs(e0))
+                return auto_gains(chs, M, d, target, rate)
+
+            gains, why = design(target_error)
             if gains is None:
-                raise InfeasibleError(names[i], why[0], why[1])
+                best = _smallest_target(design, target_error)
+                hint = (f"; the smallest this joint reaches at {rate:g} Hz is {best:.2g} rad: ask "
+                        f"for that or more, raise the control rate, or use a module with a "
+                        f"better sensor or lower friction" if best is not None else
+                        "; no target up to 1 rad is reachable: the module cannot be controlled "
+                        "at this rate")
+                raise InfeasibleError(names[i], why[0], why[1] + hint)
         lam = gains.lam
         # Ultimate bound (the epsilons alone, not the weights, enter c).
         chs0, _ = channels_for(ref.qd_max)
@@ -323,6 +353,7 @@ def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
             "friction_max_error": dict(zip(FRICTION_NAMES, map(float, F_max))),
             "rho_f_datasheet": sheet.friction.rho_f,
             "rho_f_linearisation_remainder": remainder,
+            "rho_f_stiction": stiction,
             "rho_f": rho_f,
             "sensor": d,
             "sensor_link_side": sensor_error_bound(sensor),

@@ -90,7 +90,7 @@ def test_sensor_error_enters_the_bound():
 
 
 @pytest.mark.parametrize("robot", ["paper_planar3", "spatial_arm6"])
-@pytest.mark.parametrize("target", [1e-3, 5e-4])
+@pytest.mark.parametrize("target", [2e-3, 1e-3])
 def test_auto_gains_meet_the_target_under_the_ceiling(robot, target):
     model = RobotModel.from_config(load_robot(robot))
     b = derive_bounds(model, preset="auto", target_error=target, rate=1000.0)
@@ -114,6 +114,13 @@ def test_unreachable_target_names_the_joint_and_term():
     with pytest.raises(InfeasibleError) as info:
         derive_bounds(model, preset="auto", target_error=1e-6)
     assert info.value.joint == "j1" and info.value.term
+    # The message says what is reachable, and that value is.
+    quoted = float(str(info.value).split("reaches at 1000 Hz is ")[1].split(" rad")[0])
+    assert quoted > 1e-6
+    try:  # j1 reaches it (a joint above may need more: it says so in its turn)
+        derive_bounds(model, preset="auto", target_error=quoted)
+    except InfeasibleError as exc:
+        assert exc.joint != "j1"
     with pytest.raises(InfeasibleError):  # a slow controller cannot reach what a fast one can
         derive_bounds(model, preset="auto", target_error=3e-4, rate=20.0)
 
