@@ -204,3 +204,18 @@ def test_file_level_errors(tmp_path):
     dup.write_text("name: a\nmodules:\n  - type: paper_base\n    type: x\n", encoding="utf-8")
     with pytest.raises(InputFileError, match="line 4.*duplicate key 'type'"):
         load_config(dup)
+
+
+def test_exponent_floats_without_a_dot_are_numbers(tmp_path):
+    """YAML 1.1 would read 1e-4 as a string; a datasheet writes it as a number."""
+    from mrr_toolkit.catalog import load_catalog
+    from mrr_toolkit.config import load_config
+
+    data = robot_data("paper_planar3")
+    data["payload"] = {"mass": 1, "com": [0, 0, 0], "inertia": {"ixx": 1, "iyy": 1, "izz": 1}}
+    path = tmp_path / "exp.yaml"
+    text = write_yaml(path, data).read_text().replace("ixx: 1", "ixx: 1e-4").replace(
+        "iyy: 1", "iyy: 1e-4").replace("izz: 1", "izz: 1.5e-4")
+    path.write_text(text)
+    config = load_config(path, load_catalog())
+    assert config.payload.ixx == 1e-4 and config.payload.izz == 1.5e-4

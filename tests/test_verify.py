@@ -177,3 +177,12 @@ def test_verify_report_writes_the_report_of_the_same_run(tmp_path, capsys):
     for a, b in zip(report["verify"]["joints"], verdict["joints"]):
         assert a["max_abs_error"] == b["max_abs_error"]
     assert (out / "report.html").is_file() and (out / "report.md").is_file()
+
+
+def test_ideal_sensors_inside_the_datasheet_verify_on_the_spatial_arm():
+    """The easiest case must hold: no sensor error, friction within the datasheet. (Stiction at
+    velocity reversals is what an unsound rho_f missed.)"""
+    r = run_script(["verify", "spatial_arm6", "--sensor-noise", "0", "--sensor-ripple", "0",
+                    "--sensor-nonlinearity", "0", "--sensor-delay", "0",
+                    "--sensor-resolution", "0"])
+    assert r.code == 0, r.out
