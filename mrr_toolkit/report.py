@@ -384,6 +384,29 @@ def _default_reference(s: Scenario) -> bool:
             and s.qd0 is None and not s.sensor)
 
 
+_FLAGS = {"duration": "--duration", "rate": "--rate", "substeps": "--substeps",
+          "variant": "--variant", "preset": "--preset", "target_error": "--target-error",
+          "seed": "--seed", ("sensor", "ripple_mode"): "--ripple-mode",
+          ("friction", "range_scale"): "--friction-scale"}
+
+
+def override_flags(overrides: dict) -> list[str]:
+    """The ``verify`` options that give these scenario overrides (None values: not given)."""
+    flags = []
+    for key, value in overrides.items():
+        if value is None:
+            continue
+        if isinstance(value, dict):
+            for sub, v in value.items():
+                if v is not None:
+                    flag = _FLAGS.get((key, sub), f"--{key}-{sub}".replace("_", "-"))
+                    flags.append(f"{flag} {v!r}" if not isinstance(v, str) else f"{flag} {v}")
+        elif key in _FLAGS:
+            flags.append(f"{_FLAGS[key]} {value!r}" if not isinstance(value, str)
+                         else f"{_FLAGS[key]} {value}")
+    return flags
+
+
 def commands_for(config_arg: str | None, catalog: str | None, s: Scenario,
                  overrides: dict, samples: int) -> dict:
     """The ``mrr-config`` command lines that give the report's numbers."""
@@ -396,7 +419,7 @@ def commands_for(config_arg: str | None, catalog: str | None, s: Scenario,
         design += ["--target-error", f"{s.target_error!r}"]
     if s.rate != 1000.0:
         design += ["--rate", f"{s.rate!r}"]
-    extra = [f"--duration {overrides['duration']!r}"] if "duration" in overrides else []
+    extra = override_flags(overrides)
     return {
         "bounds": " ".join(target + ["bounds"] + head + design) if _default_reference(s)
         else None,
