@@ -27,6 +27,9 @@ def bounds_command(arg: str | None, catalog: str | None, preset: str | None,
         raise ConfigError(None, "--rate", rate, "the control rate must be a number > 0 Hz")
     if target_error is not None and not (math.isfinite(target_error) and target_error > 0):
         raise ConfigError(None, "--target-error", target_error, "must be a number > 0 rad")
+    if preset == "paper" and target_error is not None:
+        raise ConfigError(None, "--preset", "paper", "conflicts with --target-error (which "
+                                                    "designs auto gains): give one of them")
     if arg is not None and Path(arg).suffix.lower() == ".urdf":
         if preset == "auto" and target_error is None:
             raise ConfigError(None, "--preset", "auto", "needs --target-error E [rad]")

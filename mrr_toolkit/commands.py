@@ -20,6 +20,9 @@ def load_robot(config: str | None, catalog: str | None = None) -> RobotConfig:
     if not path.exists():
         raise InputFileError(path, f"no such file, nor a built-in robot of that name; built-in "
                                    f"robots: {', '.join(builtin_robots())}")
+    if path.suffix.lower() == ".urdf":
+        raise InputFileError(path, "is a URDF: this command needs the robot configuration (YAML) "
+                                   "it was built from; `mrr-config bounds` also reads URDFs")
     return load_config(path, load_catalog(catalog) if catalog else None)
 
 

@@ -180,6 +180,9 @@ def parse_scenario(config: RobotConfig, overrides: Mapping | None = None) -> Sce
         preset = "auto"
     if "preset" in gains_cli:
         preset = gains_cli["preset"]
+        if preset == "paper" and "target_error" in gains_cli:
+            raise ConfigError(None, "--preset", "paper", "conflicts with --target-error (which "
+                                                        "designs auto gains): give one of them")
     if preset not in ("paper", "auto"):
         gf.fail("preset", preset, "expected 'paper' or 'auto'")
     if preset == "auto" and target is None:
@@ -196,6 +199,18 @@ def parse_scenario(config: RobotConfig, overrides: Mapping | None = None) -> Sce
                       for k, t in enumerate(traj_raw))
     else:
         trajs = (_trajectory(f.sub("trajectory", {})),) * n
+    for k, (module, traj) in enumerate(zip(config.joint_modules, trajs)):
+        # The coupling terms are certified over the joint-limit box; a reference outside it, or
+        # faster than the joint, is a design the bounds do not cover.
+        field = "trajectory" if not isinstance(traj_raw, list) else f"trajectory[{k}]"
+        joint = module.datasheet.joint
+        lo, hi = traj.q_range
+        if lo < joint.lower or hi > joint.upper:
+            f.fail(field, traj_raw, f"takes joint {module.id} over [{lo:.4g}, {hi:.4g}] rad, "
+                                    f"outside its limits [{joint.lower:.4g}, {joint.upper:.4g}]")
+        if traj.qd_max > joint.velocity:
+            f.fail(field, traj_raw, f"moves joint {module.id} at up to {traj.qd_max:.4g} rad/s, "
+                                    f"above its velocity limit {joint.velocity:.4g} rad/s")
 
     inf = f.sub("initial", {})
     q0 = inf.vector("q", n, None) if inf.has("q") else None

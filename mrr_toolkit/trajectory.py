@@ -45,6 +45,12 @@ class CosineReference(_Harmonic):
     amplitude: float = 1.0
     omega: float = math.pi / 3
 
+    @property
+    def q_range(self) -> tuple[float, float]:
+        """[min, max] of q_d [rad]."""
+        ends = (self.offset, self.offset + 2 * self.amplitude)
+        return (min(ends), max(ends))
+
     def evaluate(self, t):
         t = np.asarray(t, float)
         a, w = self.amplitude, self.omega
@@ -61,6 +67,10 @@ class QuinticReference:
     goal: float = 1.0
     duration: float = 3.0
     delay: float = 0.0
+
+    @property
+    def q_range(self) -> tuple[float, float]:
+        return (min(self.start, self.goal), max(self.start, self.goal))
 
     @property
     def qd_max(self) -> float:
@@ -88,6 +98,10 @@ class SineReference(_Harmonic):
 
     amplitude: float = 0.5
     omega: float = 1.0
+
+    @property
+    def q_range(self) -> tuple[float, float]:
+        return (self.offset - abs(self.amplitude), self.offset + abs(self.amplitude))
 
     def evaluate(self, t):
         t = np.asarray(t, float)

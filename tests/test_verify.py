@@ -88,6 +88,7 @@ def _one_line_error(run, *needles):
     (["--samples", "-1"], ["--samples", ">= 0"]),
     (["--preset", "auto"], ["--preset", "--target-error"]),
     (["--target-error", "1e-9"], ["joint j1"]),
+    (["--preset", "paper", "--target-error", "1e-3"], ["--preset", "conflicts"]),
 ])
 def test_bad_options(tmp_path, args, needles):
     out = tmp_path / "v.json"
@@ -103,6 +104,8 @@ def test_bad_options(tmp_path, args, needles):
     ({"initial": {"q": [0, 0]}}, "scenario.initial.q"),
     ({"payload_change": {"time": 1.0, "mass": -2}}, "scenario.payload_change.mass"),
     ({"transient": 30}, "scenario.transient"),
+    ({"trajectory": {"type": "cosine", "amplitude": 5.0}}, "outside its limits"),
+    ({"trajectory": {"type": "cosine", "amplitude": 0.5, "omega": 20.0}}, "velocity limit"),
 ])
 def test_bad_scenario_fields_name_the_file_and_field(tmp_path, scenario, field):
     data = robot_data("paper_planar3")
@@ -186,3 +189,9 @@ def test_ideal_sensors_inside_the_datasheet_verify_on_the_spatial_arm():
                     "--sensor-nonlinearity", "0", "--sensor-delay", "0",
                     "--sensor-resolution", "0"])
     assert r.code == 0, r.out
+
+
+def test_a_urdf_is_not_a_configuration(tmp_path):
+    urdf = tmp_path / "r.urdf"
+    assert run_script(["build", "-o", str(urdf)]).code == 0
+    _one_line_error(run_script(["verify", str(urdf)]), str(urdf), "is a URDF")
