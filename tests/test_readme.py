@@ -54,8 +54,8 @@ def test_every_documented_verify_key_exists(tmp_path, capsys):
     capsys.readouterr()
     data = json.loads(out.read_text())
     section = _section("### `verify --json` keys")
-    scenario_part = section.split("`scenario` (")[1].split("), and per joint")[0]
-    joint_part = section.split("and per joint")[1].split("`--save`")[0]
+    scenario_part = section.split("`scenario` (")[1].split("), and `joints`")[0]
+    joint_part = section.split("per joint (worst over the samples):")[1].split("`--save`")[0]
     npz_part = section.split("`--save` writes an npz with")[1].split(";")[0]
     for key in ("robot", "verdict", "reasons", "samples", "wall_time_s", "simulated_s"):
         assert key in data
