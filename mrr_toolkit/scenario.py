@@ -262,7 +262,12 @@ def parse_scenario(config: RobotConfig, overrides: Mapping | None = None) -> Sce
         check_inertia(inertial, pf, "inertia")
         pf.finish()
         payload = PayloadChange(time_, inertial)
+        if time_ > duration:
+            pf.fail("time", time_, f"is after the end of the run ({duration:g} s): it would never "
+                                   "happen")
     seed = f.number("seed", 0, low=0)
+    if seed != int(seed):
+        f.fail("seed", seed, "must be a whole number")
     transient = f.number("transient", 0.0, low=0, unit="s")
     f.finish()
     if transient >= duration:

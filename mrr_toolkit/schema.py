@@ -11,6 +11,7 @@ overrides on top), ``origin`` maps a key path to the file and field path to blam
 
 from __future__ import annotations
 
+import difflib
 import math
 import re
 from collections.abc import Callable, Mapping
@@ -157,7 +158,9 @@ class Fields:
         if key not in self.data:
             if default is MISSING:
                 src, field = self.where(key)
-                raise ConfigError(src, field, None, "required field is missing")
+                near = difflib.get_close_matches(str(key), [str(k) for k in self.data], n=1)
+                hint = f" (is '{near[0]}' a misspelling of it?)" if near else ""
+                raise ConfigError(src, field, None, f"required field is missing{hint}")
             return default
         return self.data[key]
 

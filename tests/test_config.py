@@ -219,3 +219,11 @@ def test_exponent_floats_without_a_dot_are_numbers(tmp_path):
     path.write_text(text)
     config = load_config(path, load_catalog())
     assert config.payload.ixx == 1e-4 and config.payload.izz == 1.5e-4
+
+
+def test_a_missing_field_points_at_its_misspelling(tmp_path):
+    data = robot_data("paper_planar3")
+    data["modules"][0] = {"typ": "paper_base"}
+    with pytest.raises(ConfigError) as info:
+        load_config(write_yaml(tmp_path / "typo.yaml", data), load_catalog())
+    assert info.value.field == "modules[0].type" and "'typ'" in str(info.value)

@@ -105,6 +105,8 @@ def test_bad_options(tmp_path, args, needles):
     ({"payload_change": {"time": 1.0, "mass": -2}}, "scenario.payload_change.mass"),
     ({"transient": 30}, "scenario.transient"),
     ({"trajectory": {"type": "cosine", "amplitude": 5.0}}, "outside its limits"),
+    ({"seed": 1.5}, "scenario.seed"),
+    ({"payload_change": {"time": 100.0, "mass": 1.0}}, "scenario.payload_change.time"),
     ({"trajectory": {"type": "cosine", "amplitude": 0.5, "omega": 20.0}}, "velocity limit"),
 ])
 def test_bad_scenario_fields_name_the_file_and_field(tmp_path, scenario, field):
