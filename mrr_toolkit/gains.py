@@ -76,8 +76,10 @@ class Channel:
 
 
 def epsilon_of(gains: Gains, ch: Channel) -> float:
-    return {"u": lambda s: gains.eps, "p": lambda s: gains.eps_p[s],
-            "D": lambda s: gains.eps_D[s], "V": lambda s: gains.eps_V[s]}[ch.group](ch.slot)
+    """The boundary-layer width a channel uses: eps, eps_p[n], eps_D[n] or eps_V[n]."""
+    if ch.group == "u":
+        return gains.eps
+    return {"p": gains.eps_p, "D": gains.eps_D, "V": gains.eps_V}[ch.group][ch.slot]
 
 
 def robust_gain(gains: Gains, channels, M: float) -> float:

@@ -253,7 +253,6 @@ def _merge(all_checks: list, all_reasons: list, n: int) -> tuple:
         pick = {f.name: (max(getattr(r, f.name) for r in rows)
                          if isinstance(getattr(rows[0], f.name), float) else getattr(rows[0], f.name))
                 for f in dataclasses.fields(JointCheck)}
-        pick["rms_error"] = max(r.rms_error for r in rows)
         worst.append(JointCheck(**pick))
     reasons = []
     for k, rs in enumerate(all_reasons):

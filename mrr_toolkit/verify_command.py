@@ -6,7 +6,6 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
 
 from .errors import InputFileError
 from .scenario import load_scenario
@@ -79,16 +78,12 @@ def _check_output(path: str | None, what: str) -> None:
 
 
 def save_run(path: str, run: SimResult) -> None:
-    """The run as npz (the viewer's run format plus the torques), written atomically."""
-    import io  # noqa: PLC0415
+    """The run in the viewer's run format, with its velocities, reference and torques beside."""
+    from .view import save_run as save_run_file  # noqa: PLC0415
 
-    from .files import write_atomic_bytes  # noqa: PLC0415
-
-    buf = io.BytesIO()
-    np.savez_compressed(buf, robot=np.array(run.robot), joint_names=np.array(run.joint_names),
-                        t=run.t, q=run.q, e=run.e, qd=run.qd, q_d=run.q_d, tau=run.tau,
-                        tau_s=run.tau_s, tau_s_meas=run.tau_s_meas)
-    write_atomic_bytes(path, buf.getvalue())
+    save_run_file(path, run.robot, run.joint_names, run.t, run.q, run.e,
+                  extra={"qd": run.qd, "q_d": run.q_d, "tau": run.tau, "tau_s": run.tau_s,
+                         "tau_s_meas": run.tau_s_meas})
 
 
 def verify_command(config, catalog, args) -> tuple[Verdict, SimResult]:

@@ -143,7 +143,8 @@ class Run:
         return float(self.t[-1] - self.t[0])
 
 
-def save_run(path: Path | str, robot: str, joint_names, t, q, e=None) -> Path:
+def save_run(path: Path | str, robot: str, joint_names, t, q, e=None,
+             extra: dict | None = None) -> Path:
     """Write a run file (atomically: a temporary file in the same folder, then ``os.replace``).
 
     Args:
@@ -152,14 +153,17 @@ def save_run(path: Path | str, robot: str, joint_names, t, q, e=None) -> Path:
         t: (N,) sample times [s].
         q: (N, n) joint angles [rad].
         e: optional (N, n) tracking errors [rad].
+        extra: further arrays to store by name (the viewer ignores them), e.g. torques.
     """
     path = Path(path)
     arrays = {"robot": np.array(str(robot)), "joint_names": np.array([str(n) for n in joint_names]),
               "t": np.asarray(t, dtype=float), "q": np.asarray(q, dtype=float)}
     if e is not None:
         arrays["e"] = np.asarray(e, dtype=float)
+    for key, value in (extra or {}).items():
+        arrays[key] = np.asarray(value, dtype=float)
     buffer = io.BytesIO()
-    np.savez(buffer, **arrays)
+    np.savez_compressed(buffer, **arrays)
     write_atomic_bytes(path, buffer.getvalue())
     return path
 
