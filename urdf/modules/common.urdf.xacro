@@ -22,6 +22,15 @@
     </collision>
   </xacro:macro>
 
+  <!-- The same cylinder as visual only (no collision). -->
+  <xacro:macro name="mrr_cylinder_visual" params="xyz rpy length radius material">
+    <visual>
+      <origin xyz="${xyz}" rpy="${rpy}"/>
+      <geometry><cylinder length="${length}" radius="${radius}"/></geometry>
+      <material name="${material}"/>
+    </visual>
+  </xacro:macro>
+
   <xacro:macro name="mrr_materials">
     <material name="mrr_base"><color rgba="0.35 0.35 0.38 1"/></material>
     <material name="mrr_housing"><color rgba="0.85 0.55 0.15 1"/></material>
