@@ -1,0 +1,113 @@
+"""``mrr-config export``: the robot for other tools (MuJoCo, Drake, ROS 2, MoveIt).
+
+Formats: ``mjcf`` (rotors as bodies and gear equalities), ``mjcf-armature`` (rotors as armature),
+``urdf-armature`` (Drake's rotor tags), ``ros2_control`` (the URDF with its ``<ros2_control>``
+block, and beside it ``<stem>_controllers.yaml`` with one section per module), ``srdf``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from .errors import ConfigError, InputFileError
+
+FORMATS = ("mjcf", "mjcf-armature", "urdf-armature", "ros2_control", "srdf")
+
+
+def add_export_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``mrr-config export``."""
+    parser.add_argument("config", nargs="?", default=None,
+                        help="robot configuration (YAML) or built-in name (default paper_planar3)")
+    parser.add_argument("--format", required=True, choices=FORMATS, help="what to write")
+    parser.add_argument("-o", "--output", required=True,
+                        help="output file ('-' = stdout; ros2_control needs a file: it writes two)")
+    parser.add_argument("--catalog", default=None, help="module catalog (default: built-in)")
+    parser.add_argument("--timestep", type=float, default=None,
+                        help="MuJoCo time step [s] (default: 1 / (rate x substeps) of the "
+                             "robot's scenario)")
+
+
+def controllers_path_for(path: Path | str) -> Path:
+    """Where the controller YAML of a ros2_control export goes."""
+    p = Path(path)
+    return p.with_name(f"{p.stem}_controllers.yaml")
+
+
+def _check_output(path: Path) -> None:
+    if path.is_dir():
+        raise InputFileError(path, "is a directory: give a file name")
+    if str(path.parent) and not path.parent.exists():
+        raise InputFileError(path, f"folder {path.parent} does not exist")
+
+
+def export_text(config_arg: str | None, fmt: str, catalog: str | None = None,
+                timestep: float | None = None) -> dict[str, str]:
+    """The exported files as {suffix role: text}: ``main`` always, ``controllers`` for
+    ros2_control."""
+    from .commands import load_robot  # noqa: PLC0415
+
+    if fmt not in FORMATS:
+        raise ConfigError(None, "--format", fmt, f"expected one of {', '.join(FORMATS)}")
+    if timestep is not None and not (timestep > 0 and timestep < 1.0):
+        raise ConfigError(None, "--timestep", timestep, "must be a number in (0, 1) s")
+    if fmt in ("mjcf", "mjcf-armature"):
+        from .export.mjcf import mjcf_text  # noqa: PLC0415
+
+        if timestep is None:
+            from .scenario import load_scenario  # noqa: PLC0415
+
+            s = load_scenario(config_arg, {}, catalog)
+            config, timestep = s.config, 1.0 / (s.rate * s.substeps)
+        else:
+            config = load_robot(config_arg, catalog)
+        return {"main": mjcf_text(config, "exact" if fmt == "mjcf" else "armature", timestep)}
+    config = load_robot(config_arg, catalog)
+    if fmt == "urdf-armature":
+        from .export.urdf_armature import urdf_armature_text  # noqa: PLC0415
+
+        return {"main": urdf_armature_text(config)}
+    if fmt == "srdf":
+        from .export.srdf import srdf_text  # noqa: PLC0415
+
+        return {"main": srdf_text(config)}
+    from .bounds_command import bounds_command  # noqa: PLC0415
+    from .export.ros2_control import controllers_yaml, urdf_with_ros2_control  # noqa: PLC0415
+
+    bounds = bounds_command(config_arg, catalog, None, None, None, None).as_dict()
+    return {"main": urdf_with_ros2_control(config),
+            "controllers": controllers_yaml(config, json.loads(json.dumps(bounds)))}
+
+
+def export_command(args) -> int:
+    """Run ``mrr-config export`` from parsed arguments; returns the exit code."""
+    import sys  # noqa: PLC0415
+
+    from .files import write_atomic  # noqa: PLC0415
+
+    to_stdout = args.output == "-"
+    if to_stdout and args.format == "ros2_control":
+        raise ConfigError(None, "--output", "-", "ros2_control writes two files (the URDF and "
+                                                 "its controllers YAML): give a file name")
+    out = None if to_stdout else Path(args.output)
+    if out is not None:
+        _check_output(out)
+    files = export_text(args.config, args.format, args.catalog, args.timestep)
+    if out is None:
+        sys.stdout.write(files["main"])
+        return 0
+    write_atomic(out, files["main"])
+    if "controllers" in files:
+        write_atomic(controllers_path_for(out), files["controllers"])
+    return 0
+
+
+def write_srdf_beside(config, urdf_path: Path | str) -> Path:
+    """Write the SRDF of ``config`` beside the URDF at ``urdf_path`` (``mrr-config build -o``)."""
+    from .export.srdf import srdf_path_for, srdf_text  # noqa: PLC0415
+    from .files import write_atomic  # noqa: PLC0415
+
+    path = srdf_path_for(urdf_path)
+    write_atomic(path, srdf_text(config))
+    return path
