@@ -5,7 +5,10 @@ turns every error a user can cause into one line on stderr and exit code 2. Heav
 (Pinocchio, xacro, Meshcat) are imported only by the commands that need them, so that ``--help``
 answers at once.
 
-Exit codes: 0 success (verified), 1 verification failed, 2 bad input.
+Exit codes: 0 success (verified), 1 verification failed, 2 bad input or any other failure (one
+line on stderr; an internal error also names the file holding its full traceback), 3 not certified
+(the run is outside what any certificate covers, e.g. a controller variant or a sensor delay the
+bound does not cover), 130 interrupted (Ctrl-C).
 """
 
 from __future__ import annotations
@@ -14,7 +17,49 @@ import argparse
 import os
 import sys
 
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_UNCERTIFIED, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+_EXIT_OF_STATUS = {"pass": EXIT_OK, "fail": EXIT_FAILED, "not-certified": EXIT_UNCERTIFIED}
+
+EXIT_CODES_HELP = ("Exit codes: 0 success (verified), 1 verification failed, 2 bad input or any "
+                   "other failure (one line on stderr), 3 not certified (no certificate covers "
+                   "the run: the verdict says NOT CERTIFIED), 130 interrupted. Output files: '-' "
+                   "is standard output; an output that is also an input, or two outputs that are "
+                   "the same file, are refused; all outputs of a command appear together, only "
+                   "after the work succeeded.")
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line usage error (``mrr-config verify: error: ...``), exit code 2."""
+
+    def error(self, message: str):
+        from mrr_toolkit.errors import cut  # noqa: PLC0415
+
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {cut(message, 600)} "
+                                  f"(see {self.prog} --help)\n")
+
+
+def _int_option(text: str) -> int:
+    """An integer option; refuses more than 30 digits before converting (no huge ints)."""
+    text = text.strip()
+    if len(text) > 30:
+        raise argparse.ArgumentTypeError("not a plausible integer (more than 30 digits)")
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"invalid integer: {text!r}") from None
+
+
+def _add_limits(p: argparse.ArgumentParser, steps: bool) -> None:
+    from mrr_toolkit.limits import Limits  # noqa: PLC0415
+
+    d = Limits()
+    p.add_argument("--max-modules", type=_int_option, default=None, metavar="N",
+                   help=f"design limit on the modules of a robot (default {d.max_modules}; the "
+                        "bounds grow as n^3.3 in the joint modules)")
+    if steps:
+        p.add_argument("--max-steps", type=_int_option, default=None, metavar="N",
+                       help=f"design limit on duration * rate control samples of one "
+                            f"simulation (default {d.max_steps})")
 
 
 def _add_config(p: argparse.ArgumentParser) -> None:
@@ -26,20 +71,22 @@ def _add_config(p: argparse.ArgumentParser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="mrr-config",
         description="Modular and reconfigurable robots with joint torque sensing: compose modules "
                     "into a URDF, derive uncertainty bounds and robust gains, verify the "
                     "distributed controller.",
-        epilog="Exit codes: 0 success, 1 verification failed, 2 bad input.")
+        epilog=EXIT_CODES_HELP)
     parser.add_argument("--version", action="store_true", help="print the version and exit")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
     p = sub.add_parser("build", help="compose a configuration into one URDF",
                        description="Compose a robot configuration into one URDF (to stdout, or "
                                    "written atomically with -o).")
     _add_config(p)
-    p.add_argument("-o", "--output", metavar="FILE", help="write the URDF to FILE")
+    p.add_argument("-o", "--output", metavar="FILE",
+                   help="write the URDF to FILE ('-': standard output)")
+    _add_limits(p, steps=False)
 
     p = sub.add_parser("modules", help="list the module catalog",
                        description="List every module type of the catalog with its key data.")
@@ -56,7 +103,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="robot configuration (YAML or built-in name), or a URDF written by "
                         "`mrr-config build`; default: paper_planar3")
     p.add_argument("--catalog", default=None, metavar="FILE", help="module catalog to use")
-    p.add_argument("--json", default=None, metavar="FILE", help="write the bounds as JSON")
+    p.add_argument("--json", default=None, metavar="FILE",
+                   help="write the bounds as JSON ('-': standard output; the table then goes to "
+                        "stderr)")
     p.add_argument("--preset", choices=("paper", "auto"), default=None,
                    help="paper: the gains of eq. (38); auto: gains derived from --target-error "
                         "(default: the configuration's scenario, else paper)")
@@ -65,35 +114,41 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--rate", type=float, default=None, metavar="HZ",
                    help="control rate [Hz], which caps the gains (default: the scenario's, "
                         "else 1000)")
+    _add_limits(p, steps=True)
 
     p = sub.add_parser("verify", help="simulate the distributed controller and check its bounds",
                        description="Run every module's controller on the exact plant with "
                                    "friction and torque-sensor models, and check the run against "
-                                   "the predicted bounds. Exit 0 pass, 1 fail, 2 bad input. "
-                                   "With no option, the default robot reproduces the paper's "
-                                   "section 4.")
+                                   "the predicted bounds. Exit 0 pass, 1 fail, 2 bad input, 3 "
+                                   "not certified, 130 interrupted. With no option, the default "
+                                   "robot reproduces the paper's section 4.",
+                       epilog=EXIT_CODES_HELP)
     _add_config(p)
     from mrr_toolkit.verify_command import add_verify_arguments
 
     add_verify_arguments(p)
+    _add_limits(p, steps=True)
 
     p = sub.add_parser("report", help="bound report: HTML, Markdown and JSON",
                        description="Write DIR/report.html (one self-contained page), "
                                    "DIR/report.md and DIR/report.json: the robot, its coupling "
                                    "terms, Property 1 and 2 bounds, rho values, gains, the "
                                    "verification with plots, and what a reconfiguration would "
-                                   "change. Exit 0 verified, 1 verification failed, 2 bad input.")
+                                   "change. Exit 0 verified, 1 verification failed, 2 bad "
+                                   "input, 3 not certified, 130 interrupted.",
+                       epilog=EXIT_CODES_HELP)
     _add_config(p)
     p.add_argument("-o", "--output", required=True, metavar="DIR",
                    help="folder of the report (created; only the report's own files in it are "
                         "replaced)")
-    p.add_argument("--samples", type=int, default=0, metavar="N",
+    p.add_argument("--samples", type=_int_option, default=0, metavar="N",
                    help="also verify with N draws of the true friction within the datasheet "
                         "ranges; the report shows the worst case")
     p.add_argument("--sensor-sweep", action="store_true",
                    help="add the tracking error against sensor ripple, nonlinearity and delay")
     p.add_argument("--duration", type=float, default=None, metavar="S",
                    help="simulated time [s] (default: the configuration's scenario)")
+    _add_limits(p, steps=True)
 
     p = sub.add_parser("view", help="show the robot, its joint and rotor axes in Meshcat",
                        description="Show the robot in Meshcat in the browser, with every joint "
@@ -103,6 +158,7 @@ def build_parser() -> argparse.ArgumentParser:
     from mrr_toolkit.view import add_view_arguments
 
     add_view_arguments(p)
+    _add_limits(p, steps=False)
     return parser
 
 
@@ -134,34 +190,38 @@ def _cmd_bounds(args) -> int:
 
     report = bounds_command(args.config, args.catalog, args.preset, args.target_error, args.rate,
                             args.json)
-    sys.stdout.write(format_bounds_table(report))
+    table = sys.stderr if args.json == "-" else sys.stdout  # stdout holds the JSON
+    table.write(format_bounds_table(report))
     return EXIT_OK
 
 
 def _cmd_verify(args) -> int:
-    from mrr_toolkit.verify_command import format_verdict, verify_command
+    from mrr_toolkit.verify_command import format_verdict, verdict_status, verify_command
 
     verdict, run = verify_command(args.config, args.catalog, args)
-    sys.stdout.write(format_verdict(verdict))
+    table = sys.stderr if "-" in (args.json, args.save) else sys.stdout
+    table.write(format_verdict(verdict))
     if args.view:
         from mrr_toolkit.verify_command import view_run
 
         sys.stdout.flush()
-        view_run(args.config, args.catalog, run, args.save, args.no_open, args.port)
-    return EXIT_OK if verdict.passed else EXIT_FAILED
+        view_run(args.config, args.catalog, run, args.save if args.save != "-" else None,
+                 args.no_open, args.port)
+    return _EXIT_OF_STATUS.get(verdict_status(verdict), EXIT_FAILED)
 
 
 def _cmd_report(args) -> int:
     from mrr_toolkit.report import report_command
-    from mrr_toolkit.verify_command import format_verdict
+    from mrr_toolkit.verify_command import check_draws, format_verdict, verdict_status
 
+    check_draws(args.samples)
     overrides = {} if args.duration is None else {"duration": args.duration}
     verdict = report_command(args.config, args.catalog, args.output, args.samples,
                              args.sensor_sweep, overrides)
     sys.stdout.write(format_verdict(verdict))
     html = os.path.join(args.output, "report.html")
     sys.stdout.write(f"report: {html} (and report.md, report.json beside it)\n")
-    return EXIT_OK if verdict.passed else EXIT_FAILED
+    return _EXIT_OF_STATUS.get(verdict_status(verdict), EXIT_FAILED)
 
 
 def _cmd_view(args) -> int:
@@ -175,27 +235,88 @@ _COMMANDS = {"build": _cmd_build, "modules": _cmd_modules, "robots": _cmd_robots
              "view": _cmd_view}
 
 
+def _limits_of(args) -> dict:
+    """The design limits the options raise (``--max-modules``, ``--max-steps``), checked."""
+    from mrr_toolkit.errors import ConfigError  # noqa: PLC0415
+
+    changes = {}
+    for option, name in (("--max-modules", "max_modules"), ("--max-steps", "max_steps")):
+        value = getattr(args, name, None)
+        if value is None:
+            continue
+        if value < 1 or value > 10 ** 12:
+            raise ConfigError(None, option, value, "must be a whole number from 1 to 1e12")
+        changes[name] = value
+    return changes
+
+
+def _internal_error(command: str, exc: BaseException) -> int:
+    """One line naming the error and the file holding its full traceback; exit code 2."""
+    import tempfile  # noqa: PLC0415
+    import traceback  # noqa: PLC0415
+
+    from mrr_toolkit.errors import cut  # noqa: PLC0415
+
+    what = f"{type(exc).__name__}: {cut(str(exc), 200)}" if str(exc) else type(exc).__name__
+    try:
+        fd, path = tempfile.mkstemp(prefix="mrr-config-error-", suffix=".txt")
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(f"mrr-config {command}: internal error\n")
+            traceback.print_exception(type(exc), exc, exc.__traceback__, file=fh)
+        where = f"; full traceback in {path}"
+    except OSError:
+        where = " (the traceback could not be saved)"
+    if isinstance(exc, MemoryError):
+        print(f"mrr-config {command}: error: out of memory{where}", file=sys.stderr)
+    else:
+        print(f"mrr-config {command}: internal error: {what}{where}; please report it",
+              file=sys.stderr)
+    return EXIT_BAD_INPUT
+
+
+def _stdout_gone() -> None:
+    """After a broken pipe: send what is left of stdout nowhere, so the exit is quiet."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run ``mrr-config`` with ``argv`` (default: ``sys.argv[1:]``); returns the exit code."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if args.version:
-        from mrr_toolkit import __version__
-
-        print(f"mrr-config {__version__}")
-        return EXIT_OK
-    if args.command is None:
-        parser.print_help()
-        return EXIT_BAD_INPUT
-    from mrr_toolkit.errors import MRRError
-
+    command = "?"
     try:
-        return _COMMANDS[args.command](args)
-    except MRRError as exc:
-        print(f"mrr-config {args.command}: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        command = args.command or ""
+        if args.version:
+            from mrr_toolkit import __version__
+
+            print(f"mrr-config {__version__}")
+            return EXIT_OK
+        if args.command is None:
+            parser.print_help()
+            return EXIT_BAD_INPUT
+        from mrr_toolkit.errors import MRRError
+        from mrr_toolkit.limits import using
+
+        try:
+            with using(**_limits_of(args)):
+                return _COMMANDS[args.command](args)
+        except MRRError as exc:
+            print(f"mrr-config {args.command}: error: {exc}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print(f"\nmrr-config {command}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     except BrokenPipeError:  # `mrr-config build | head`
+        _stdout_gone()
         return EXIT_OK
+    except SystemExit:
+        raise
+    except Exception as exc:  # noqa: BLE001 - the last line of defence: one line, trace to a file
+        return _internal_error(command, exc)
 
 
 if __name__ == "__main__":

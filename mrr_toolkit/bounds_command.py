@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
 from .bounds import BoundsReport, derive_bounds
-from .errors import ConfigError, InputFileError
+from .errors import ConfigError
+from .files import json_text
+from .limits import RATE_MAX, RATE_MIN, TARGET_ERROR_MAX
 from .model import RobotModel
 from .tables import text_table
 
@@ -15,48 +16,47 @@ from .tables import text_table
 def bounds_command(arg: str | None, catalog: str | None, preset: str | None,
                    target_error: float | None, rate: float | None,
                    json_path: str | None) -> BoundsReport:
-    """Derive the bounds; write the JSON atomically to ``json_path`` when given.
+    """Derive the bounds; write the JSON to ``json_path`` when given (``-``: stdout), by the
+    rules of :class:`~mrr_toolkit.files.Outputs` (checked before any work).
 
     A configuration's ``scenario:`` decides the reference, the initial error, the gains and the
     control rate (so that ``bounds`` and ``verify`` agree); the options override it. A URDF has
-    no scenario: the paper's defaults apply.
+    no scenario: the paper's defaults apply. A URDF is validated and its module data cross-checked
+    against its body first (:mod:`mrr_toolkit.validate_urdf`).
     """
-    if json_path is not None:
-        _check_output(json_path)
-    if rate is not None and not (math.isfinite(rate) and rate > 0):
-        raise ConfigError(None, "--rate", rate, "the control rate must be a number > 0 Hz")
-    if target_error is not None and not (math.isfinite(target_error) and target_error > 0):
-        raise ConfigError(None, "--target-error", target_error, "must be a number > 0 rad")
+    from .files import Outputs  # noqa: PLC0415
+    from .resources import resolve_config  # noqa: PLC0415
+
+    if rate is not None and not (math.isfinite(rate) and RATE_MIN <= rate <= RATE_MAX):
+        raise ConfigError(None, "--rate", rate, f"the control rate must be a number from "
+                                                f"{RATE_MIN:g} to {RATE_MAX:g} Hz")
+    if target_error is not None and not (math.isfinite(target_error)
+                                         and 0 < target_error <= TARGET_ERROR_MAX):
+        raise ConfigError(None, "--target-error", target_error,
+                          f"must be a number > 0 and <= {TARGET_ERROR_MAX:g} rad")
     if preset == "paper" and target_error is not None:
         raise ConfigError(None, "--preset", "paper", "conflicts with --target-error (which "
                                                     "designs auto gains): give one of them")
-    if arg is not None and Path(arg).suffix.lower() == ".urdf":
-        if preset == "auto" and target_error is None:
-            raise ConfigError(None, "--preset", "auto", "needs --target-error E [rad]")
-        model = RobotModel.from_urdf(arg)
-        report = derive_bounds(model, preset="auto" if target_error is not None else
-                               (preset or "paper"), target_error=target_error,
-                               rate=rate if rate is not None else 1000.0, duration=18.0)
-    else:
-        from .scenario import load_scenario  # noqa: PLC0415
-        from .verify import scenario_bounds  # noqa: PLC0415
+    with Outputs([resolve_config(arg), catalog]) as outputs:
+        slot = outputs.file("--json", json_path, "JSON")
+        if arg is not None and Path(arg).suffix.lower() == ".urdf":
+            if preset == "auto" and target_error is None:
+                raise ConfigError(None, "--preset", "auto", "needs --target-error E [rad]")
+            model = RobotModel.from_urdf(arg)
+            report = derive_bounds(model, preset="auto" if target_error is not None else
+                                   (preset or "paper"), target_error=target_error,
+                                   rate=rate if rate is not None else 1000.0, duration=18.0)
+        else:
+            from .scenario import load_scenario  # noqa: PLC0415
+            from .verify import scenario_bounds  # noqa: PLC0415
 
-        scenario = load_scenario(arg, {"preset": preset, "target_error": target_error,
-                                       "rate": rate}, catalog)
-        report = scenario_bounds(scenario, RobotModel.from_config(scenario.config))
-    if json_path is not None:
-        from .files import write_atomic  # noqa: PLC0415
-
-        write_atomic(json_path, json.dumps(report.as_dict(), indent=2) + "\n")
+            scenario = load_scenario(arg, {"preset": preset, "target_error": target_error,
+                                           "rate": rate}, catalog)
+            report = scenario_bounds(scenario, RobotModel.from_config(scenario.config))
+        if slot is not None:
+            outputs.put(slot, json_text(report.as_dict(), "bounds"))
+            outputs.commit()
     return report
-
-
-def _check_output(path: str) -> None:
-    p = Path(path)
-    if p.is_dir():
-        raise InputFileError(p, "is a directory: give a file name for the JSON")
-    if str(p.parent) and not p.parent.exists():
-        raise InputFileError(p, f"folder {p.parent} does not exist")
 
 
 def _f(x: float) -> float:

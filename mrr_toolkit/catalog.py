@@ -17,6 +17,9 @@ from types import MappingProxyType
 
 import numpy as np
 
+from .limits import (ANGLE_MAX, EFFORT_MAX, FRICTION_MAX, GEAR_MAX, INERTIA_MAX, LENGTH_MAX,
+                     MASS_MAX, MOTOR_TORQUE_MAX, SENSOR_DELAY_MAX, SENSOR_FULL_SCALE_MAX,
+                     VELOCITY_MAX)
 from .resources import catalog_path
 from .schema import MISSING, Fields, load_yaml
 
@@ -271,20 +274,21 @@ def _parse_joint(name: str, description: str, f: Fields) -> JointModule:
 
     jf = f.sub("joint")
     axis = _unit_vector(jf, "axis")
-    lower = jf.number("lower", unit="rad")
-    upper = jf.number("upper", unit="rad")
+    lower = jf.number("lower", low=-ANGLE_MAX, high=ANGLE_MAX, unit="rad")
+    upper = jf.number("upper", low=-ANGLE_MAX, high=ANGLE_MAX, unit="rad")
     if lower >= upper:
         key = jf.blame("lower", "upper")
         jf.fail(key, lower if key == "lower" else upper,
                 f"joint limits inverted or empty: lower = {lower:g} must be < upper = {upper:g} "
                 f"[rad]")
-    joint = JointSpec(axis, lower, upper, jf.number("velocity", low=0, low_open=True, unit="rad/s"),
-                      jf.number("effort", low=0, low_open=True, unit="N m"))
+    joint = JointSpec(axis, lower, upper,
+                      jf.number("velocity", low=0, low_open=True, high=VELOCITY_MAX, unit="rad/s"),
+                      jf.number("effort", low=0, low_open=True, high=EFFORT_MAX, unit="N m"))
     jf.finish()
 
     rf = f.sub("rotor")
-    inertia = rf.number("inertia", low=0, low_open=True, unit="kg m^2")
-    transverse = rf.number("inertia_transverse", low=0, unit="kg m^2")
+    inertia = rf.number("inertia", low=0, low_open=True, high=INERTIA_MAX, unit="kg m^2")
+    transverse = rf.number("inertia_transverse", low=0, high=INERTIA_MAX, unit="kg m^2")
     if 2 * transverse < inertia * (1 - 1e-12):
         if rf.blame("inertia_transverse", "inertia") == "inertia_transverse":
             rf.fail("inertia_transverse", transverse,
@@ -297,17 +301,18 @@ def _parse_joint(name: str, description: str, f: Fields) -> JointModule:
     rotor = RotorSpec(
         inertia=inertia,
         inertia_transverse=transverse,
-        mass=rf.number("mass", 0.0, low=0, unit="kg"),
-        xyz=rf.vector("xyz", default=[0.0, 0.0, 0.0], unit="m"),
+        mass=rf.number("mass", 0.0, low=0, high=MASS_MAX, unit="kg"),
+        xyz=rf.vector("xyz", default=[0.0, 0.0, 0.0], unit="m", limit=LENGTH_MAX),
         axis=_unit_vector(rf, "axis", default=list(axis)),
         misalignment=rf.number("misalignment", 0.0, low=0, high=math.pi / 2, unit="rad"),
         misalignment_axis=_unit_vector(rf, "misalignment_axis", default=[1.0, 0.0, 0.0]),
     )
     rf.finish()
 
-    gear = f.number("gear_ratio", low=1.0, unit="-")
+    gear = f.number("gear_ratio", low=1.0, high=GEAR_MAX, unit="-")
     mf = f.sub("motor")
-    motor_limit = mf.number("torque_limit", low=0, low_open=True, unit="N m")
+    motor_limit = mf.number("torque_limit", low=0, low_open=True, high=MOTOR_TORQUE_MAX,
+                            unit="N m")
     mf.finish()
     friction = _parse_friction(f.sub("friction"))
     sensor = _parse_sensor(f.sub("sensor"))
@@ -316,15 +321,24 @@ def _parse_joint(name: str, description: str, f: Fields) -> JointModule:
 
 
 def _parse_inertial(f: Fields, allow_massless: bool) -> Inertial:
-    mass = f.number("mass", low=0, low_open=not allow_massless, unit="kg")
-    com = f.vector("com", default=[0.0, 0.0, 0.0], unit="m")
+    mass = f.number("mass", low=0, low_open=not allow_massless, high=MASS_MAX, unit="kg")
+    com = f.vector("com", default=[0.0, 0.0, 0.0], unit="m", limit=LENGTH_MAX)
     inf = f.sub("inertia")
-    values = {k: inf.number(k, unit="kg m^2") for k in ("ixx", "iyy", "izz")}
-    values.update({k: inf.number(k, 0.0, unit="kg m^2") for k in ("ixy", "ixz", "iyz")})
-    inf.finish()
+    values = inertia_values(inf)
     inertial = Inertial(mass, com, **values)
     check_inertia(inertial, f, "inertia")
     return inertial
+
+
+def inertia_values(inf: Fields) -> dict:
+    """The six components of an inertia mapping ``{ixx, iyy, izz[, ixy, ixz, iyz]}`` [kg m^2],
+    each within +-:data:`~mrr_toolkit.limits.INERTIA_MAX`; ``inf`` is finished."""
+    values = {k: inf.number(k, low=-INERTIA_MAX, high=INERTIA_MAX, unit="kg m^2")
+              for k in ("ixx", "iyy", "izz")}
+    values.update({k: inf.number(k, 0.0, low=-INERTIA_MAX, high=INERTIA_MAX, unit="kg m^2")
+                   for k in ("ixy", "ixz", "iyz")})
+    inf.finish()
+    return values
 
 
 def check_inertia(inertial: Inertial, f: Fields, key: str) -> None:
@@ -335,8 +349,13 @@ def check_inertia(inertial: Inertial, f: Fields, key: str) -> None:
     the triangle inequalities (Wensing, Kim and Slotine 2017).
     """
     I = inertial.inertia_matrix()
-    eig = np.linalg.eigvalsh(I)
     shown = {k: getattr(inertial, k) for k in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")}
+    if not np.all(np.isfinite(I)) or np.abs(I).max() > INERTIA_MAX:
+        f.fail(key, shown, f"every component must be finite and within +-{INERTIA_MAX:g} kg m^2")
+    try:
+        eig = np.linalg.eigvalsh(I)
+    except np.linalg.LinAlgError:
+        f.fail(key, shown, "inertia tensor has no eigenvalues (not a rigid body)")
     if eig[0] <= 0:
         f.fail(key, shown, f"inertia tensor not positive definite (eigenvalues "
                            f"{', '.join(f'{e:.3g}' for e in eig)}); every eigenvalue must be > 0")
@@ -351,27 +370,31 @@ def check_inertia(inertial: Inertial, f: Fields, key: str) -> None:
     pseudo[:3, :3] = sigma + m * np.outer(c, c)
     pseudo[:3, 3] = pseudo[3, :3] = m * c
     pseudo[3, 3] = m
-    if np.linalg.eigvalsh(pseudo)[0] <= 0:
+    try:
+        lowest = np.linalg.eigvalsh(pseudo)[0]
+    except np.linalg.LinAlgError:
+        lowest = -1.0
+    if not lowest > 0:
         f.fail(key, shown, "pseudo-inertia not positive definite: not a physical rigid body")
 
 
 def _parse_geometry(f: Fields) -> Geometry:
-    g = Geometry(f.number("length", low=0, low_open=True, unit="m"),
-                 f.number("radius", low=0, low_open=True, unit="m"))
+    g = Geometry(f.number("length", low=0, low_open=True, high=LENGTH_MAX, unit="m"),
+                 f.number("radius", low=0, low_open=True, high=LENGTH_MAX, unit="m"))
     f.finish()
     return g
 
 
 def parse_frame(f: Fields) -> Frame:
     """A placement mapping ``{xyz, rpy}``; both default to zero."""
-    frame = Frame(f.vector("xyz", default=[0.0, 0.0, 0.0], unit="m"),
-                  f.vector("rpy", default=[0.0, 0.0, 0.0], unit="rad"))
+    frame = Frame(f.vector("xyz", default=[0.0, 0.0, 0.0], unit="m", limit=LENGTH_MAX),
+                  f.vector("rpy", default=[0.0, 0.0, 0.0], unit="rad", limit=ANGLE_MAX))
     f.finish()
     return frame
 
 
 def _unit_vector(f: Fields, key: str, default=None) -> Vec3:
-    v = np.array(f.vector(key, default=MISSING if default is None else default))
+    v = np.array(f.vector(key, default=MISSING if default is None else default, limit=1e3))
     n = float(np.linalg.norm(v))
     if n < 1e-9:
         f.fail(key, [float(x) for x in v], "an axis must be a non-zero vector, e.g. [0, 0, 1]")
@@ -380,13 +403,26 @@ def _unit_vector(f: Fields, key: str, default=None) -> Vec3:
 
 def _parse_friction(f: Fields) -> FrictionSpec:
     nf = f.sub("nominal")
-    nominal = FrictionParams(*(nf.number(k, low=0, unit=u) for k, u in zip(FRICTION_NAMES,
-                                                                             FRICTION_UNITS)))
+    nominal = FrictionParams(*(nf.number(k, low=0, high=FRICTION_MAX, unit=u)
+                               for k, u in zip(FRICTION_NAMES, FRICTION_UNITS)))
     nf.finish()
     rg = f.sub("range")
     ranges = [rg.interval(k, low=0, unit=u) for k, u in zip(FRICTION_NAMES, FRICTION_UNITS)]
+    for k, u, (lo, hi) in zip(FRICTION_NAMES, FRICTION_UNITS, ranges):
+        if hi > FRICTION_MAX:
+            rg.fail(k, [lo, hi], f"upper end must be <= {FRICTION_MAX:g} [{u}]")
     rg.finish()
-    rho_f = f.number("rho_f", low=0, unit="N m")
+    for k, u, value, (lo, hi) in zip(FRICTION_NAMES, FRICTION_UNITS, nominal.as_array(), ranges):
+        # The bounds take the nominal as the controller's model of a value inside the range; a
+        # nominal outside it is a datasheet the bounds do not cover.
+        if not lo - 1e-12 * max(1.0, abs(hi)) <= value <= hi + 1e-12 * max(1.0, abs(hi)):
+            key = ("nominal", k) if nf.where(k)[0] == f.source or rg.where(k)[0] != f.source \
+                else ("range", k)
+            (nf if key[0] == "nominal" else rg).fail(
+                k, float(value) if key[0] == "nominal" else [lo, hi],
+                f"the nominal {k} = {float(value):g} lies outside its range [{lo:g}, {hi:g}] "
+                f"[{u}]: the nominal must be within the range")
+    rho_f = f.number("rho_f", low=0, high=FRICTION_MAX, unit="N m")
     f.finish()
     low = FrictionParams(*(r[0] for r in ranges))
     high = FrictionParams(*(r[1] for r in ranges))
@@ -395,12 +431,13 @@ def _parse_friction(f: Fields) -> FrictionSpec:
 
 def _parse_sensor(f: Fields) -> SensorSpec:
     spec = SensorSpec(
-        full_scale=f.number("full_scale", low=0, low_open=True, unit="N m"),
-        noise=f.number("noise", 0.0, low=0, unit="N m"),
+        full_scale=f.number("full_scale", low=0, low_open=True, high=SENSOR_FULL_SCALE_MAX,
+                            unit="N m"),
+        noise=f.number("noise", 0.0, low=0, high=SENSOR_FULL_SCALE_MAX, unit="N m"),
         ripple=f.number("ripple", 0.0, low=0, high=1, unit="fraction of full scale"),
         nonlinearity=f.number("nonlinearity", 0.0, low=0, high=1, unit="fraction of full scale"),
-        delay=f.number("delay", 0.0, low=0, unit="s"),
-        resolution=f.number("resolution", 0.0, low=0, unit="N m"),
+        delay=f.number("delay", 0.0, low=0, high=SENSOR_DELAY_MAX, unit="s"),
+        resolution=f.number("resolution", 0.0, low=0, high=SENSOR_FULL_SCALE_MAX, unit="N m"),
     )
     f.finish()
     return spec

@@ -6,8 +6,6 @@ so that the CLI stays thin and the same work is callable from Python.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 from .catalog import JointModule, load_catalog
 from .config import RobotConfig, load_config
 from .errors import InputFileError
@@ -27,19 +25,18 @@ def load_robot(config: str | None, catalog: str | None = None) -> RobotConfig:
 
 
 def build_command(config: str | None, catalog: str | None, output: str | None) -> str:
-    """``mrr-config build``: the URDF text; written atomically to ``output`` when given."""
-    from .assemble import build_urdf
-    from .files import write_atomic
+    """``mrr-config build``: the URDF text; written to ``output`` when given (``-``: stdout),
+    by the rules of :class:`~mrr_toolkit.files.Outputs`."""
+    from .assemble import build_urdf  # noqa: PLC0415
+    from .files import Outputs  # noqa: PLC0415
 
-    robot = load_robot(config, catalog)
-    text = build_urdf(robot)
-    if output is not None:
-        out = Path(output)
-        if out.is_dir():
-            raise InputFileError(out, "is a directory: give a file name for the URDF")
-        if not out.parent.exists() and str(out.parent):
-            raise InputFileError(out, f"folder {out.parent} does not exist")
-        write_atomic(out, text)
+    with Outputs([resolve_config(config), catalog]) as outputs:
+        slot = outputs.file("-o", output, "URDF")
+        robot = load_robot(config, catalog)
+        text = build_urdf(robot)
+        if slot is not None:
+            outputs.put(slot, text)
+            outputs.commit()
     return text
 
 

@@ -25,8 +25,10 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
-from .catalog import (Catalog, Datasheet, Frame, Inertial, Kind, check_inertia, load_catalog,
-                      parse_datasheet, parse_frame)
+from .catalog import (Catalog, Datasheet, Frame, Inertial, Kind, check_inertia, inertia_values,
+                      load_catalog, parse_datasheet, parse_frame)
+from .errors import LimitError
+from .limits import GRAVITY_MAX, LENGTH_MAX, MASS_MAX, bounds_cost, current, human_bytes
 from .schema import Fields, deep_merge, load_yaml
 
 _ID = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
@@ -137,11 +139,14 @@ def parse_config(data: Mapping, source: str, catalog: Catalog) -> RobotConfig:
     description = top.raw("description", "")
     if not isinstance(description, str):
         top.fail("description", description, "expected a string")
-    gravity = top.vector("gravity", default=[0.0, 0.0, -9.81], unit="m/s^2")
+    gravity = top.vector("gravity", default=[0.0, 0.0, -9.81], unit="m/s^2", limit=GRAVITY_MAX)
     entries = top.items("modules")
     if not entries:
         top.fail("modules", entries, "the module list is empty: a robot needs a base and at least "
                                      "one joint module")
+    check_module_count(len(entries), sum(1 for e in entries if isinstance(e, Mapping)
+                                         and _is_joint_type(catalog, e.get("type"))),
+                       source, "modules")
     modules = []
     seen: dict[str, int] = {}
     counters: dict[Kind, int] = {}
@@ -169,13 +174,10 @@ def parse_config(data: Mapping, source: str, catalog: Catalog) -> RobotConfig:
     payload = None
     if top.has("payload"):
         pf = top.sub("payload")
-        mass = pf.number("mass", low=0, unit="kg")
+        mass = pf.number("mass", low=0, high=MASS_MAX, unit="kg")
         if mass > 0:
-            com = pf.vector("com", default=[0.0, 0.0, 0.0], unit="m")
-            inf = pf.sub("inertia")
-            vals = {k: inf.number(k, unit="kg m^2") for k in ("ixx", "iyy", "izz")}
-            vals.update({k: inf.number(k, 0.0, unit="kg m^2") for k in ("ixy", "ixz", "iyz")})
-            inf.finish()
+            com = pf.vector("com", default=[0.0, 0.0, 0.0], unit="m", limit=LENGTH_MAX)
+            vals = inertia_values(pf.sub("inertia"))
             payload = Inertial(mass, com, **vals)
             check_inertia(payload, pf, "inertia")
         else:
@@ -188,6 +190,24 @@ def parse_config(data: Mapping, source: str, catalog: Catalog) -> RobotConfig:
     top.finish(_TOP_FIELDS)
     return RobotConfig(name, description, gravity, tuple(modules), payload,
                        _FrozenMapping(scenario), source)
+
+
+def check_module_count(modules: int, joints: int, source, field: str) -> None:
+    """Refuse more modules than :attr:`~mrr_toolkit.limits.Limits.max_modules` (a design limit:
+    the bounds grow as n^3.3 in the joint modules), with the cost they would have."""
+    limit = current().max_modules
+    if modules > limit:
+        seconds, memory = bounds_cost(joints)
+        raise LimitError(source, field, f"{modules} modules",
+                         f"at most {limit} modules (a design limit: with {joints} joint modules "
+                         f"the bounds would take about {seconds:.3g} s and "
+                         f"{human_bytes(memory)}); raise it with --max-modules N")
+
+
+def _is_joint_type(catalog: Catalog, type_name) -> bool:
+    return isinstance(type_name, str) and type_name in catalog.modules \
+        and isinstance(catalog.raw(type_name), Mapping) \
+        and catalog.raw(type_name).get("kind") == Kind.JOINT.value
 
 
 def _types_of(catalog: Catalog, kind: Kind) -> list[str]:

@@ -1,36 +1,391 @@
-"""Atomic file writing: a reader sees the old file or the new one, never half of either.
+"""The one writer of every file the toolkit writes.
 
-Every output of the toolkit (URDF, JSON, run files, exported pages) goes through here, so that a
-failure never leaves a partial file and never damages the file the user already had.
+A command declares its outputs in an :class:`Outputs` *before* it does any work; each is checked
+then, and a temporary beside it is created (which proves the folder writable). After the work,
+:meth:`Outputs.commit` writes every temporary and renames them into place one after the other, so
+the files of one command appear together: a failure or an interrupt before that leaves every
+pre-existing file as it was, and no temporary behind. The rules:
+
+* ``-`` means standard output (at most one output of a command may be ``-``);
+* an output that is also an input of the command, or two outputs that are the same file, are
+  refused;
+* a symbolic link is written through: its target is replaced, the link stays;
+* a character device (``/dev/null``, a terminal) is written in place, never replaced; a FIFO, a
+  socket or a block device is refused (a FIFO would block the run until someone reads it);
+* a replaced file keeps its permission bits; a new one gets ``0666 & ~umask``;
+* temporaries are named ``.<name>.<pid>.<random>.mrr-tmp``; one left by a killed run (its process
+  is gone) is removed by the next run that writes the same output.
+
+Errors are :class:`~mrr_toolkit.errors.OutputFileError` naming the option and the path.
 """
 
 from __future__ import annotations
 
+import contextlib
+import errno
+import json
+import math
 import os
+import shutil
+import stat
+import sys
 import tempfile
+from dataclasses import dataclass, field
 from pathlib import Path
+
+from .errors import NumericalError, OutputFileError
+
+STDOUT = "-"
+_TMP_SUFFIX = ".mrr-tmp"
+
+
+@dataclass
+class _Slot:
+    """One declared output (mutable while the command runs; private to :class:`Outputs`)."""
+
+    option: str
+    given: str
+    target: Path | None          # resolved real path; None for stdout
+    folder: bool = False
+    in_place: bool = False       # a character device: written directly
+    tmp: Path | None = None
+    mode: int | None = None
+    data: object = None          # bytes, or for a folder {relative path: bytes}
+    owned: frozenset = field(default_factory=frozenset)  # a folder's own file names
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def _pid_alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's live process
+        return True
+    except OSError:
+        return True
+    return True
+
+
+def clean_stale_temporaries(folder: Path, name: str) -> None:
+    """Remove the temporaries of output ``name`` in ``folder`` whose process is gone."""
+    prefix = f".{name}."
+    try:
+        entries = list(os.scandir(folder))
+    except OSError:
+        return
+    for entry in entries:
+        if not (entry.name.startswith(prefix) and entry.name.endswith(_TMP_SUFFIX)):
+            continue
+        middle = entry.name[len(prefix):-len(_TMP_SUFFIX)].split(".")
+        if not middle or not middle[0].isdigit() or _pid_alive(int(middle[0])):
+            continue
+        path = Path(folder) / entry.name
+        with contextlib.suppress(OSError):
+            if entry.is_dir(follow_symlinks=False):
+                shutil.rmtree(path)
+            else:
+                path.unlink()
+
+
+def _same(a: Path, b: Path) -> bool:
+    if a == b:
+        return True
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return False
+
+
+def _reason(exc: OSError) -> str:
+    return exc.strerror or exc.__class__.__name__
+
+
+class Outputs:
+    """The outputs of one command, declared before the work and committed together after it.
+
+    Args:
+        inputs: the files the command reads (configuration, catalog, run file); an output may not
+            be one of them. ``None`` entries are ignored.
+
+    Use as a context manager: leaving the block by an exception removes every temporary.
+    """
+
+    def __init__(self, inputs=()):
+        self._inputs = []
+        for p in inputs:
+            if p is None or str(p) == STDOUT:
+                continue
+            path = Path(p)
+            if path.exists():
+                self._inputs.append(Path(os.path.realpath(path)))
+        self._slots: list[_Slot] = []
+        self._committed = False
+
+    # -------------------------------------------------------------------------- declaring
+    def file(self, option: str, path: str | None, what: str) -> _Slot | None:
+        """Declare one output file (``None``: the option was not given)."""
+        if path is None:
+            return None
+        return self._declare(option, str(path), what, folder=False, owned=())
+
+    def folder(self, option: str, path: str, what: str, owned) -> _Slot:
+        """Declare an output folder whose files named ``owned`` (relative paths) the command may
+        replace; nothing else in it is touched."""
+        return self._declare(option, str(path), what, folder=True, owned=owned)
+
+    def _declare(self, option, given, what, folder, owned) -> _Slot:
+        def fail(reason):
+            raise OutputFileError(given, f"{option}: {reason}")
+
+        if not given:
+            fail(f"empty path: give a file name for the {what}")
+        if given == STDOUT:
+            if folder:
+                fail(f"the {what} is a folder of files: it cannot go to standard output")
+            if any(s.target is None for s in self._slots):
+                other = next(s.option for s in self._slots if s.target is None)
+                fail(f"{other} already writes to standard output: only one output can")
+            slot = _Slot(option, given, None)
+            self._slots.append(slot)
+            return slot
+        real = Path(os.path.realpath(given))  # through symlinks (a dangling one: its target)
+        parent = real.parent
+        if not parent.exists():
+            fail(f"folder {parent} does not exist")
+        if not parent.is_dir():
+            fail(f"{parent} is not a folder")
+        in_place = False
+        mode = None
+        try:
+            st = os.stat(real)
+        except FileNotFoundError:
+            st = None
+        except OSError as exc:
+            fail(f"cannot be inspected ({_reason(exc)})")
+        if st is not None:
+            if folder:
+                if not stat.S_ISDIR(st.st_mode):
+                    fail(f"is a file: give a folder for the {what}")
+            elif stat.S_ISDIR(st.st_mode):
+                fail(f"is a directory: give a file name for the {what}")
+            elif stat.S_ISCHR(st.st_mode):
+                in_place = True
+            elif not stat.S_ISREG(st.st_mode):
+                kind = ("a FIFO" if stat.S_ISFIFO(st.st_mode) else "a socket"
+                        if stat.S_ISSOCK(st.st_mode) else "a block device"
+                        if stat.S_ISBLK(st.st_mode) else "not a regular file")
+                fail(f"is {kind}: the {what} is written only to a regular file, a character "
+                     f"device or '-' (standard output)")
+            else:
+                mode = stat.S_IMODE(st.st_mode)
+        targets = [real] if not folder else [real / rel for rel in owned]
+        for t in targets:
+            for source in self._inputs:
+                if _same(t, source):
+                    fail(f"is also an input of this command ({source.name}): refusing to "
+                         f"overwrite it; give another output path")
+        mine = {real, *targets}
+        for s in self._slots:
+            if s.target is None:
+                continue
+            if mine & {s.target, *(s.target / rel for rel in s.owned)}:
+                fail(f"is the same file as the output of {s.option}: give two different paths")
+        slot = _Slot(option, given, real, folder, in_place, mode=mode,
+                     owned=frozenset(owned))
+        if not in_place:
+            base = real.name
+            clean_stale_temporaries(parent, base)
+            try:
+                if folder:
+                    slot.tmp = Path(tempfile.mkdtemp(prefix=f".{base}.{os.getpid()}.",
+                                                     suffix=_TMP_SUFFIX, dir=parent))
+                else:
+                    fd, tmp = tempfile.mkstemp(prefix=f".{base}.{os.getpid()}.",
+                                               suffix=_TMP_SUFFIX, dir=parent)
+                    os.close(fd)
+                    slot.tmp = Path(tmp)
+            except OSError as exc:
+                self.discard()
+                fail(f"cannot write in folder {parent} ({_reason(exc)})")
+            if folder and st is not None and not os.access(real, os.W_OK):
+                self.discard()
+                fail("the folder is not writable")
+            if not folder and st is not None and not os.access(real, os.W_OK):
+                self.discard()
+                fail("is read-only: refusing to replace it")
+        else:
+            try:
+                with open(real, "ab"):
+                    pass
+            except OSError as exc:
+                fail(f"cannot be written ({_reason(exc)})")
+        self._slots.append(slot)
+        return slot
+
+    # ------------------------------------------------------------------------- committing
+    def put(self, slot: _Slot | None, data) -> None:
+        """The contents of a declared output: ``str`` or ``bytes`` for a file, a mapping of
+        relative path to ``bytes`` for a folder. ``None`` slots are ignored."""
+        if slot is None:
+            return
+        if slot.folder:
+            data = {str(k): (v.encode("utf-8") if isinstance(v, str) else bytes(v))
+                    for k, v in dict(data).items()}
+            extra = set(data) - slot.owned
+            if extra:
+                raise ValueError(f"folder output {slot.option}: files {sorted(extra)} were not "
+                                 "declared")
+        elif isinstance(data, str):
+            data = data.encode("utf-8")
+        slot.data = data
+
+    def commit(self) -> None:
+        """Write every output: all temporaries first, then the renames in a row, then stdout."""
+        umask = _umask()
+        for s in self._slots:
+            if s.data is None:
+                raise ValueError(f"output {s.option} was declared but given no contents")
+            if s.target is None or s.in_place:
+                continue
+            try:
+                if s.folder:
+                    for rel, data in s.data.items():
+                        dest = s.tmp / rel
+                        dest.parent.mkdir(parents=True, exist_ok=True)
+                        dest.write_bytes(data)
+                        os.chmod(dest, 0o666 & ~umask)
+                    for d in {(s.tmp / rel).parent for rel in s.data}:
+                        os.chmod(d, 0o777 & ~umask)
+                else:
+                    with open(s.tmp, "wb") as fh:
+                        fh.write(s.data)
+                        fh.flush()
+                        os.fsync(fh.fileno())
+                    os.chmod(s.tmp, s.mode if s.mode is not None else 0o666 & ~umask)
+            except OSError as exc:
+                self.discard()
+                raise OutputFileError(s.given, f"{s.option}: cannot be written "
+                                               f"({_reason(exc)})") from None
+        for s in self._slots:
+            if s.target is None:
+                continue
+            try:
+                if s.in_place:
+                    with open(s.target, "wb") as fh:
+                        fh.write(s.data)
+                elif s.folder:
+                    _merge_folder(s)
+                else:
+                    os.replace(s.tmp, s.target)
+            except OSError as exc:
+                self.discard()
+                if exc.errno == errno.ENOSPC:
+                    raise OutputFileError(s.given, f"{s.option}: no space left on the "
+                                                   "device") from None
+                raise OutputFileError(s.given, f"{s.option}: cannot be written "
+                                               f"({_reason(exc)})") from None
+        for s in self._slots:
+            if s.target is None:
+                out = sys.stdout
+                buffer = getattr(out, "buffer", None)
+                out.flush()
+                if buffer is not None:
+                    buffer.write(s.data)
+                    buffer.flush()
+                else:
+                    out.write(s.data.decode("utf-8", errors="replace"))
+                    out.flush()
+        self._committed = True
+        self.discard()
+
+    def discard(self) -> None:
+        """Remove every temporary (the declared outputs are left as they were)."""
+        for s in self._slots:
+            if s.tmp is None:
+                continue
+            with contextlib.suppress(OSError):
+                if s.tmp.is_dir():
+                    shutil.rmtree(s.tmp)
+                else:
+                    s.tmp.unlink()
+            s.tmp = None
+
+    @property
+    def to_stdout(self) -> bool:
+        """Whether one of the outputs is standard output (then a table goes to stderr)."""
+        return any(s.target is None for s in self._slots)
+
+    def __enter__(self) -> Outputs:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.discard()
+
+
+def _merge_folder(s: _Slot) -> None:
+    """Put a staged folder in place: a new folder is the staging folder renamed; into an existing
+    one each file is moved, and owned files this run did not make are removed."""
+    if not s.target.exists():
+        try:
+            os.rename(s.tmp, s.target)
+            s.tmp = None
+            return
+        except OSError:  # created meanwhile: merge
+            pass
+    for rel in sorted(s.data):
+        dest = s.target / rel
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        os.replace(s.tmp / rel, dest)
+    for rel in s.owned - set(s.data):
+        with contextlib.suppress(FileNotFoundError, IsADirectoryError):
+            (s.target / rel).unlink()
+
+
+def json_text(data: dict, what: str) -> str:
+    """``data`` as indented JSON; a non-finite number (which JSON cannot hold) is an error naming
+    where it is, never a bare ``NaN`` in the file."""
+    try:
+        return json.dumps(data, indent=2, allow_nan=False) + "\n"
+    except ValueError:
+        where = _non_finite_path(data, what) or what
+        raise NumericalError(where, "a computed value is not finite (NaN or infinite): the "
+                                    "result is not written") from None
+
+
+def _non_finite_path(value, path: str) -> str | None:
+    if isinstance(value, float) and not math.isfinite(value):
+        return path
+    if isinstance(value, dict):
+        items = value.items()
+    elif isinstance(value, (list, tuple)):
+        items = enumerate(value)
+    else:
+        return None
+    for key, item in items:
+        found = _non_finite_path(item, f"{path}[{key}]" if isinstance(key, int)
+                                 else f"{path}.{key}")
+        if found:
+            return found
+    return None
 
 
 def write_atomic(path: Path | str, text: str) -> None:
-    """Write ``text`` (UTF-8) to ``path`` atomically; see :func:`write_atomic_bytes`."""
+    """Write ``text`` (UTF-8) to one file by the rules of :class:`Outputs`."""
     write_atomic_bytes(path, text.encode("utf-8"))
 
 
 def write_atomic_bytes(path: Path | str, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file in the same folder and ``os.replace``.
-
-    A failure leaves an existing file at ``path`` untouched and no partial file behind.
-    """
-    path = Path(path)
-    directory = path.parent if str(path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the usual mode
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    """Write ``data`` to one file by the rules of :class:`Outputs` (a temporary, then
+    ``os.replace``; a failure leaves an existing file untouched and nothing behind)."""
+    with Outputs() as out:
+        slot = out.file("output", str(path), "file")
+        out.put(slot, data)
+        out.commit()

@@ -32,9 +32,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
-import shutil
 import sys
-import tempfile
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -46,6 +44,7 @@ from . import __version__
 from .catalog import Frame, JointModule, Kind, matrix_to_rpy, rpy_to_matrix
 from .config import ModuleInstance, RobotConfig
 from .errors import ConfigError, InputFileError, MRRError
+from .files import Outputs
 from .scenario import Scenario, load_scenario, parse_scenario
 from .verify import Verdict, prepare, verify
 
@@ -500,12 +499,6 @@ def check_output_dir(out_dir: Path | str) -> Path:
     return out
 
 
-def _usual_mode(path: Path, folder: bool) -> None:
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(path, (0o777 if folder else 0o666) & ~umask)
-
-
 def report_files(report: Report) -> dict[str, bytes]:
     """Every file of the report by its path relative to DIR."""
     from .report_render import render_html, render_markdown  # noqa: PLC0415
@@ -526,51 +519,50 @@ def _owned_figure_names() -> set[str]:
     return {f"{FIGURE_DIR}/{n}.svg" for n in names}
 
 
-def write_report(report: Report, out_dir: Path | str) -> list[Path]:
+def owned_files() -> frozenset:
+    """Every path (relative to DIR) a report may write; nothing else in DIR is touched."""
+    return frozenset({*REPORT_FILES, VIEW_FILE} | _owned_figure_names())
+
+
+def declare_report_dir(outputs: Outputs, option: str, out_dir: Path | str):
+    """Declare the report folder ``out_dir`` as an output of ``outputs`` (checked now)."""
+    check_output_dir(out_dir)
+    return outputs.folder(option, str(out_dir), "report", owned_files())
+
+
+def write_report(report: Report, out_dir: Path | str, inputs=()) -> list[Path]:
     """Write the report's files into ``out_dir``, all or none.
 
-    Everything is written to a temporary folder beside ``out_dir`` first. A new ``out_dir`` is that
-    folder renamed; into an existing one each file is moved with ``os.replace``, and the report's
-    own files that this report no longer has (``view.html``, a sweep plot) are removed. Nothing
-    else in ``out_dir`` is touched. Returns the paths written.
+    Through :class:`~mrr_toolkit.files.Outputs`: everything is written to a temporary folder
+    beside ``out_dir`` first. A new ``out_dir`` is that folder renamed; into an existing one each
+    file is moved with ``os.replace``, and the report's own files that this report no longer has
+    (``view.html``, a sweep plot) are removed. Nothing else in ``out_dir`` is touched. Returns the
+    paths written.
     """
-    out = check_output_dir(out_dir)
-    files = report_files(report)
-    parent = out.parent if str(out.parent) else Path(".")
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=parent))
-    try:
-        (tmp / FIGURE_DIR).mkdir()
-        for rel, data in files.items():
-            (tmp / rel).write_bytes(data)
-        _usual_mode(tmp, folder=True)
-        _usual_mode(tmp / FIGURE_DIR, folder=True)
-        if not out.exists():
-            try:
-                os.rename(tmp, out)
-                return [out / rel for rel in files]
-            except OSError:  # created meanwhile: fall through and merge
-                pass
-        out.mkdir(exist_ok=True)
-        (out / FIGURE_DIR).mkdir(exist_ok=True)
-        for rel in files:
-            os.replace(tmp / rel, out / rel)
-        for rel in (_owned_figure_names() | {VIEW_FILE}) - set(files):
-            (out / rel).unlink(missing_ok=True)
-        return [out / rel for rel in files]
-    finally:
-        if tmp.exists():
-            shutil.rmtree(tmp, ignore_errors=True)
+    with Outputs(inputs) as outputs:
+        slot = declare_report_dir(outputs, "-o", out_dir)
+        files = report_files(report)
+        outputs.put(slot, files)
+        outputs.commit()
+    return [Path(out_dir) / rel for rel in files]
 
 
 def report_command(config: str | None, catalog: str | None, out_dir: str, samples: int = 0,
-                   sensor_sweep: bool = False, overrides: dict | None = None) -> Verdict:
+                   sensor_sweep: bool = False, overrides: dict | None = None,
+                   outputs: Outputs | None = None, slot=None) -> Verdict:
     """``mrr-config report``: build the report and write it into ``out_dir``; returns the verdict.
 
     Bad input (an output that is a file, a missing parent folder, a bad configuration) raises
-    :class:`MRRError` before anything is written. A progress bar goes to stderr when it is a
-    terminal.
+    :class:`MRRError` before anything is written. With ``outputs`` and its declared ``slot``, the
+    files are only handed to it (the caller commits them together with its other outputs). A
+    progress bar goes to stderr when it is a terminal.
     """
-    check_output_dir(out_dir)
+    from .resources import resolve_config  # noqa: PLC0415
+
+    own = outputs is None
+    if own:
+        outputs = Outputs([resolve_config(config), catalog])
+        slot = declare_report_dir(outputs, "-o", out_dir)
     bar = None
     if sys.stderr.isatty():
         from tqdm import tqdm  # noqa: PLC0415
@@ -587,8 +579,12 @@ def report_command(config: str | None, catalog: str | None, out_dir: str, sample
     try:
         report, verdict = build_report(config, catalog, samples, sensor_sweep, overrides,
                                        progress)
-        write_report(report, out_dir)
+        outputs.put(slot, report_files(report))
+        if own:
+            outputs.commit()
     finally:
         if bar is not None:
             bar.close()
+        if own:
+            outputs.discard()
     return verdict

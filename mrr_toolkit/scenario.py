@@ -38,16 +38,23 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from .catalog import Inertial, check_inertia
+from .catalog import Inertial, check_inertia, inertia_values
 from .commands import load_robot
 from .config import RobotConfig
 from .controller import VARIANTS
-from .errors import ConfigError
+from .errors import ConfigError, LimitError
+from .limits import (DURATION_MAX, FRICTION_MAX, LENGTH_MAX, MASS_MAX, RATE_MAX, RATE_MIN,
+                     SEED_MAX, SENSOR_DELAY_MAX, SENSOR_FULL_SCALE_MAX, TARGET_ERROR_MAX, current,
+                     human_bytes, simulation_bytes)
 from .schema import Fields
 from .trajectory import CosineReference, QuinticReference, SineReference
 
 _TRAJECTORIES = {"cosine": CosineReference, "quintic": QuinticReference, "sine": SineReference}
 SENSOR_FIELDS = ("ripple", "nonlinearity", "delay", "noise", "resolution")
+#: Plant steps one run may take, in multiples of the control-sample limit (a limit on run time).
+PLANT_STEPS_PER_SAMPLE_LIMIT = 8
+#: The largest magnitude of a trajectory parameter (amplitude [rad], omega [rad/s], times [s]).
+TRAJECTORY_MAX = 1e4
 _OPTION_NAMES = {("friction", "range_scale"): "--friction-scale",
                  ("sensor", "ripple_mode"): "--ripple-mode"}
 
@@ -120,7 +127,8 @@ def _trajectory(f: Fields) -> object:
     cls = _TRAJECTORIES[kind]
     values = {}
     for fld in dataclasses.fields(cls):
-        values[fld.name] = f.number(fld.name, fld.default)
+        values[fld.name] = f.number(fld.name, fld.default, low=-TRAJECTORY_MAX,
+                                    high=TRAJECTORY_MAX)
     f.finish()
     if kind == "quintic" and values["duration"] <= 0:
         f.fail("duration", values["duration"], "must be > 0 s")
@@ -158,24 +166,40 @@ def parse_scenario(config: RobotConfig, overrides: Mapping | None = None) -> Sce
 
     f = Fields(data, config.source, "scenario", origin)
     n = len(config.joint_modules)
-    duration = f.number("duration", 18.0, low=0, low_open=True, unit="s")
-    rate = f.number("rate", 1000.0, low=0, low_open=True, unit="Hz")
+    duration = f.number("duration", 18.0, low=0, low_open=True, high=DURATION_MAX, unit="s")
+    rate = f.number("rate", 1000.0, low=RATE_MIN, high=RATE_MAX, unit="Hz")
+    steps = duration * rate
+    limit = current().max_steps
+    if steps > limit:
+        memory = simulation_bytes(int(steps), n)
+        raise LimitError(*origin(("duration",)), duration,
+                         f"duration * rate = {steps:.4g} control samples at {rate:g} Hz: at most "
+                         f"{limit} (a design limit: the run would need about "
+                         f"{human_bytes(memory)}); shorten the run, lower the rate or raise the "
+                         f"limit with --max-steps N")
     substeps = f.number("substeps", 2, low=1, high=1000)
     if substeps != int(substeps):
         f.fail("substeps", substeps, "must be a whole number of plant steps per sample")
+    if steps * substeps > PLANT_STEPS_PER_SAMPLE_LIMIT * limit:
+        raise LimitError(*origin(("substeps",)), int(substeps),
+                         f"duration * rate * substeps = {steps * substeps:.4g} plant steps: at "
+                         f"most {PLANT_STEPS_PER_SAMPLE_LIMIT} * the step limit {limit} (a design "
+                         f"limit on run time); use fewer substeps or raise --max-steps N")
     variant = f.string("variant", "paper")
     if variant not in VARIANTS:
         f.fail("variant", variant, f"expected one of {', '.join(VARIANTS)}")
     gf = f.sub("gains", {})
     preset = gf.string("preset", "paper")
-    target = gf.number("target_error", low=0, low_open=True, unit="rad") \
+    target = gf.number("target_error", low=0, low_open=True, high=TARGET_ERROR_MAX, unit="rad") \
         if gf.has("target_error") and gf.raw("target_error") is not None else None
     gf.raw("target_error", None)
     gf.finish()
     if "target_error" in gains_cli:
         target = gains_cli["target_error"]
-        if not (isinstance(target, (int, float)) and math.isfinite(target) and target > 0):
-            raise ConfigError(None, "--target-error", target, "must be a number > 0 rad")
+        if not (isinstance(target, (int, float)) and math.isfinite(target)
+                and 0 < target <= TARGET_ERROR_MAX):
+            raise ConfigError(None, "--target-error", target,
+                              f"must be a number > 0 and <= {TARGET_ERROR_MAX:g} rad")
     if target is not None:
         preset = "auto"
     if "preset" in gains_cli:
@@ -205,6 +229,8 @@ def parse_scenario(config: RobotConfig, overrides: Mapping | None = None) -> Sce
         field = "trajectory" if not isinstance(traj_raw, list) else f"trajectory[{k}]"
         joint = module.datasheet.joint
         lo, hi = traj.q_range
+        if not (math.isfinite(lo) and math.isfinite(hi) and math.isfinite(traj.qd_max)):
+            f.fail(field, traj_raw, "the reference is not finite over the run")
         if lo < joint.lower or hi > joint.upper:
             f.fail(field, traj_raw, f"takes joint {module.id} over [{lo:.4g}, {hi:.4g}] rad, "
                                     f"outside its limits [{joint.lower:.4g}, {joint.upper:.4g}]")
@@ -213,51 +239,51 @@ def parse_scenario(config: RobotConfig, overrides: Mapping | None = None) -> Sce
                                     f"above its velocity limit {joint.velocity:.4g} rad/s")
 
     inf = f.sub("initial", {})
-    q0 = inf.vector("q", n, None) if inf.has("q") else None
-    qd0 = inf.vector("qd", n, None) if inf.has("qd") else None
+    q0 = inf.vector("q", n, None, unit="rad", limit=100.0) if inf.has("q") else None
+    qd0 = inf.vector("qd", n, None, unit="rad/s", limit=1e3) if inf.has("qd") else None
     inf.finish()
 
     ff = f.sub("friction", {})
     law = ff.string("law", "datasheet")
     given = None
     if law == "given":
-        pairs = [ff.vector(p, 2) for p in ("b", "f_c", "f_s", "f_tau")]
+        pairs = [ff.vector(p, 2, limit=FRICTION_MAX) for p in ("b", "f_c", "f_s", "f_tau")]
         for p, (mean, amp) in zip(("b", "f_c", "f_s", "f_tau"), pairs):
             if mean - abs(amp) < 0:
                 ff.fail(p, [mean, amp], "mean - |amplitude| must be >= 0: friction parameters "
                                         "are not negative")
-        given = (tuple(pairs), ff.number("f_q", 0.0, low=0, unit="N m"))
+        given = (tuple(pairs), ff.number("f_q", 0.0, low=0, high=FRICTION_MAX, unit="N m"))
     elif law != "datasheet":
         ff.fail("law", law, "expected 'datasheet' (the section 4 law from each datasheet "
                             "range) or 'given' (values in the scenario)")
-    range_scale = ff.number("range_scale", 1.0, low=0)
-    freq = ff.number("freq", 10.0, low=0, unit="1/rad")
-    fq_freq = ff.number("fq_freq", 3.0, low=0, unit="1/rad")
+    range_scale = ff.number("range_scale", 1.0, low=0, high=100.0)
+    freq = ff.number("freq", 10.0, low=0, high=1e4, unit="1/rad")
+    fq_freq = ff.number("fq_freq", 3.0, low=0, high=1e4, unit="1/rad")
     ff.finish()
 
     sf = f.sub("sensor", {})
     sensor = {}
     for key in SENSOR_FIELDS:
         if sf.has(key):
-            high = 1.0 if key in ("ripple", "nonlinearity") else None
-            sensor[key] = sf.number(key, low=0, high=high)
+            high = {"ripple": 1.0, "nonlinearity": 1.0,
+                    "delay": min(SENSOR_DELAY_MAX, duration)}.get(key, SENSOR_FULL_SCALE_MAX)
+            unit = {"delay": "s", "noise": "N m", "resolution": "N m"}.get(key, "")
+            sensor[key] = sf.number(key, low=0, high=high, unit=unit)
     ripple_mode = sf.string("ripple_mode", "reading")
     if ripple_mode not in ("reading", "full_scale"):
         sf.fail("ripple_mode", ripple_mode, "expected 'reading' or 'full_scale'")
-    per_rev = sf.number("ripple_per_rev", 1.0, low=0)
-    ripple_frequency = sf.number("ripple_frequency", 0.0, low=0, unit="Hz")
+    per_rev = sf.number("ripple_per_rev", 1.0, low=0, high=1e4)
+    ripple_frequency = sf.number("ripple_frequency", 0.0, low=0, high=RATE_MAX, unit="Hz")
     sf.finish()
 
     payload = None
     if f.has("payload_change") and f.raw("payload_change") is not None:
         pf = f.sub("payload_change")
         time_ = pf.number("time", low=0, unit="s")
-        mass = pf.number("mass", low=0, low_open=True, unit="kg")
-        com = pf.vector("com", default=[0.0, 0.0, 0.0], unit="m")
-        inf2 = pf.sub("inertia", {"ixx": 1e-4 * mass, "iyy": 1e-4 * mass, "izz": 1e-4 * mass})
-        vals = {k: inf2.number(k, unit="kg m^2") for k in ("ixx", "iyy", "izz")}
-        vals.update({k: inf2.number(k, 0.0) for k in ("ixy", "ixz", "iyz")})
-        inf2.finish()
+        mass = pf.number("mass", low=0, low_open=True, high=MASS_MAX, unit="kg")
+        com = pf.vector("com", default=[0.0, 0.0, 0.0], unit="m", limit=LENGTH_MAX)
+        vals = inertia_values(pf.sub("inertia", {"ixx": 1e-4 * mass, "iyy": 1e-4 * mass,
+                                                 "izz": 1e-4 * mass}))
         inertial = Inertial(mass, com, **vals)
         check_inertia(inertial, pf, "inertia")
         pf.finish()
@@ -265,7 +291,10 @@ def parse_scenario(config: RobotConfig, overrides: Mapping | None = None) -> Sce
         if time_ > duration:
             pf.fail("time", time_, f"is after the end of the run ({duration:g} s): it would never "
                                    "happen")
-    seed = f.number("seed", 0, low=0)
+    seed_raw = f.raw("seed", 0)
+    if isinstance(seed_raw, int) and not isinstance(seed_raw, bool) and not 0 <= seed_raw <= SEED_MAX:
+        f.fail("seed", seed_raw, f"must be a whole number from 0 to {SEED_MAX} (32 bits)")
+    seed = f.number("seed", 0, low=0, high=SEED_MAX)
     if seed != int(seed):
         f.fail("seed", seed, "must be a whole number")
     transient = f.number("transient", 0.0, low=0, unit="s")

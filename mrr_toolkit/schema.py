@@ -13,13 +13,16 @@ from __future__ import annotations
 
 import difflib
 import math
+import os
 import re
+import stat
 from collections.abc import Callable, Mapping
 from pathlib import Path
 
 import yaml
 
-from .errors import ConfigError, InputFileError
+from .errors import ConfigError, InputFileError, cut, shown
+from .limits import NUMBER_MAX, YAML_BYTES_MAX, YAML_DEPTH_MAX, YAML_NODES_MAX
 
 Origin = Callable[[tuple], tuple]
 
@@ -27,10 +30,53 @@ MISSING = object()  # sentinel: a field without a default is required
 
 
 class _UniqueKeyLoader(yaml.SafeLoader):
-    """PyYAML's safe loader, refusing a key written twice in one mapping.
+    """PyYAML's safe loader, refusing a key written twice in one mapping, nesting deeper than
+    :data:`~mrr_toolkit.limits.YAML_DEPTH_MAX`, more than :data:`~mrr_toolkit.limits.YAML_NODES_MAX`
+    nodes once aliases are expanded (a 420-byte alias bomb expands to gigabytes), and an alias to
+    a node that contains it (a recursive structure).
 
-    The plain loader keeps the last value silently, which hides a typo as surely as a misspelt key.
+    The plain loader keeps the last value of a duplicate key silently, which hides a typo as surely
+    as a misspelt key.
     """
+
+    def __init__(self, stream):
+        super().__init__(stream)
+        self._depth = 0
+        self._nodes = 0
+        self._sizes: dict[int, int] = {}  # id(node) -> nodes in it, aliases expanded
+
+    def _too_many(self, mark):
+        raise yaml.composer.ComposerError(
+            None, None, f"more than {YAML_NODES_MAX} values once aliases are expanded (an alias "
+                        "bomb?): a robot file is far smaller", mark)
+
+    def compose_node(self, parent, index):
+        if self.check_event(yaml.events.AliasEvent):
+            event = self.peek_event()
+            node = self.anchors.get(event.anchor)
+            if node is not None:
+                size = self._sizes.get(id(node))
+                if size is None:
+                    raise yaml.composer.ComposerError(
+                        None, None, f"alias *{event.anchor} refers to a value that contains it: "
+                                    "recursive data is not allowed", event.start_mark)
+                self._nodes += size
+                if self._nodes > YAML_NODES_MAX:
+                    self._too_many(event.start_mark)
+            return super().compose_node(parent, index)
+        mark = self.peek_event().start_mark
+        self._depth += 1
+        if self._depth > YAML_DEPTH_MAX:
+            raise yaml.composer.ComposerError(
+                None, None, f"nested more than {YAML_DEPTH_MAX} levels deep", mark)
+        before = self._nodes
+        self._nodes += 1
+        if self._nodes > YAML_NODES_MAX:
+            self._too_many(mark)
+        node = super().compose_node(parent, index)
+        self._depth -= 1
+        self._sizes[id(node)] = self._nodes - before
+        return node
 
     def construct_mapping(self, node, deep=False):
         seen = set()
@@ -42,8 +88,8 @@ class _UniqueKeyLoader(yaml.SafeLoader):
                 break
             if duplicate:
                 raise yaml.constructor.ConstructorError(
-                    None, None, f"duplicate key {key!r}: each key may appear once in a mapping",
-                    key_node.start_mark)
+                    None, None, f"duplicate key {shown(key)}: each key may appear once in a "
+                                "mapping", key_node.start_mark)
             seen.add(key)
         return super().construct_mapping(node, deep)
 
@@ -64,14 +110,23 @@ _UniqueKeyLoader.add_implicit_resolver(
 
 
 def _parse(text: str):
-    return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
+    """Parse YAML; every failure is a :class:`yaml.YAMLError` (a number too long to convert, a
+    structure too deep for the constructor included)."""
+    try:
+        return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.YAMLError:
+        raise
+    except (ValueError, TypeError, OverflowError, RecursionError) as exc:
+        # e.g. an integer of more digits than Python converts, an unhashable key
+        raise yaml.YAMLError(f"cannot be read as data ({exc.__class__.__name__}: "
+                             f"{cut(str(exc), 120)})") from None
 
 
 def load_yaml(path: Path | str) -> dict:
     """Read a YAML file whose top level is a mapping; one-line errors for every way it can fail."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        text = read_text_input(path, YAML_BYTES_MAX, "a YAML file")
     except FileNotFoundError:
         raise InputFileError(path, "no such file") from None
     except IsADirectoryError:
@@ -95,6 +150,24 @@ def load_yaml(path: Path | str) -> dict:
     if not isinstance(data, dict):
         raise InputFileError(path, f"top level is a {type(data).__name__}, expected a mapping")
     return data
+
+
+def read_text_input(path: Path, limit: int, what: str) -> str:
+    """The UTF-8 text of input file ``path``, refusing anything but a regular file (a FIFO would
+    block) and more than ``limit`` bytes. ``FileNotFoundError``, ``IsADirectoryError``,
+    ``UnicodeDecodeError`` and ``OSError`` pass to the caller."""
+    st = os.stat(path)
+    if stat.S_ISDIR(st.st_mode):
+        raise IsADirectoryError(path)
+    if not stat.S_ISREG(st.st_mode):
+        raise InputFileError(path, f"is not a regular file (a FIFO, device or socket), expected "
+                                   f"{what}")
+    with open(path, "rb") as fh:
+        data = fh.read(limit + 1)
+    if len(data) > limit:
+        raise InputFileError(path, f"is larger than {limit >> 20} MB, the most accepted for "
+                                   f"{what}")
+    return data.decode("utf-8")
 
 
 def _join(path: str, key) -> str:
@@ -192,28 +265,36 @@ class Fields:
 
     def number(self, key, default=MISSING, *, low: float | None = None, high: float | None = None,
                low_open: bool = False, unit: str = "") -> float:
-        """A finite real number within [low, high] (``low_open``: strictly above ``low``)."""
+        """A finite real number within [low, high] (``low_open``: strictly above ``low``), and in
+        any case within +-:data:`~mrr_toolkit.limits.NUMBER_MAX`."""
         value = self.raw(key, default)
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             self.fail(key, value, f"expected a number{_unit(unit)}")
-        value = float(value)
-        if not math.isfinite(value):
-            self.fail(key, value, "expected a finite number")
+        value = _finite(value)
+        if value is None:
+            self.fail(key, self.raw(key, default), "expected a finite number")
         if low is not None and (value <= low if low_open else value < low):
             bound = f"> {low:g}" if low_open else f">= {low:g}"
             self.fail(key, value, f"must be {bound}{_unit(unit)}")
         if high is not None and value > high:
             self.fail(key, value, f"must be <= {high:g}{_unit(unit)}")
+        if abs(value) > NUMBER_MAX:
+            self.fail(key, value, f"must be within +-{NUMBER_MAX:g}{_unit(unit)}")
         return value
 
-    def vector(self, key, n: int = 3, default=MISSING, unit: str = "") -> tuple:
+    def vector(self, key, n: int = 3, default=MISSING, unit: str = "",
+               limit: float = NUMBER_MAX) -> tuple:
+        """``n`` finite numbers, each within +-``limit``."""
         value = self.raw(key, default)
         if (not isinstance(value, (list, tuple)) or len(value) != n
                 or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value)):
             self.fail(key, value, f"expected a list of {n} numbers{_unit(unit)}")
-        if not all(math.isfinite(float(v)) for v in value):
+        numbers = [_finite(v) for v in value]
+        if any(v is None for v in numbers):
             self.fail(key, value, "expected finite numbers")
-        return tuple(float(v) for v in value)
+        if any(abs(v) > limit for v in numbers):
+            self.fail(key, value, f"each must be within +-{limit:g}{_unit(unit)}")
+        return tuple(numbers)
 
     def interval(self, key, default=MISSING, *, low: float | None = None, unit: str = "") -> tuple:
         """A range ``[lo, hi]`` with lo <= hi (and lo >= ``low`` when given)."""
@@ -223,6 +304,16 @@ class Fields:
         if low is not None and lo < low:
             self.fail(key, [lo, hi], f"lower end must be >= {low:g}{_unit(unit)}")
         return lo, hi
+
+
+def _finite(value) -> float | None:
+    """``value`` (an int or float) as a finite float, or ``None`` (NaN, infinite, an int too
+    large for a float)."""
+    try:
+        x = float(value)
+    except OverflowError:
+        return None
+    return x if math.isfinite(x) else None
 
 
 def _unit(unit: str) -> str:

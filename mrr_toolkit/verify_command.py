@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
 
-from .errors import InputFileError
+from .errors import ConfigError, LimitError
+from .files import json_text
+from .limits import DRAWS_MAX
 from .scenario import load_scenario
 from .simulate import SimResult
 from .tables import text_table
@@ -67,65 +68,85 @@ def overrides_from(args) -> dict:
     return out
 
 
-def _check_output(path: str | None, what: str) -> None:
-    if path is None:
-        return
-    p = Path(path)
-    if p.is_dir():
-        raise InputFileError(p, f"is a directory: give a file name for the {what}")
-    if str(p.parent) and not p.parent.exists():
-        raise InputFileError(p, f"folder {p.parent} does not exist")
+def run_bytes(run: SimResult) -> bytes:
+    """The run in the viewer's run format, with its velocities, reference and torques beside."""
+    from .view import run_file_bytes  # noqa: PLC0415
+
+    return run_file_bytes(run.robot, run.joint_names, run.t, run.q, run.e,
+                          extra={"qd": run.qd, "q_d": run.q_d, "tau": run.tau,
+                                 "tau_s": run.tau_s, "tau_s_meas": run.tau_s_meas})
 
 
 def save_run(path: str, run: SimResult) -> None:
-    """The run in the viewer's run format, with its velocities, reference and torques beside."""
-    from .view import save_run as save_run_file  # noqa: PLC0415
+    """Write the run file of ``run`` to ``path`` (see :func:`run_bytes`)."""
+    from .files import write_atomic_bytes  # noqa: PLC0415
 
-    save_run_file(path, run.robot, run.joint_names, run.t, run.q, run.e,
-                  extra={"qd": run.qd, "q_d": run.q_d, "tau": run.tau, "tau_s": run.tau_s,
-                         "tau_s_meas": run.tau_s_meas})
+    write_atomic_bytes(path, run_bytes(run))
+
+
+def verdict_status(verdict: Verdict) -> str:
+    """``pass``, ``fail`` or ``not-certified`` (a run that no certificate covers)."""
+    return getattr(verdict, "status", "pass" if verdict.passed else "fail")
+
+
+def check_draws(samples: int, option: str = "--samples") -> None:
+    """Refuse a negative number of drawn frictions or more than :data:`DRAWS_MAX`."""
+    if samples < 0:
+        raise ConfigError(None, option, samples, "must be >= 0")
+    if samples > DRAWS_MAX:
+        raise LimitError(None, option, samples,
+                         f"at most {DRAWS_MAX} drawn samples (each is a full simulation)")
 
 
 def verify_command(config, catalog, args) -> tuple[Verdict, SimResult]:
-    """Run ``verify`` for the CLI: checks outputs first, so bad input writes nothing."""
-    from .errors import ConfigError  # noqa: PLC0415
+    """Run ``verify`` for the CLI. Every output (``--json``, ``--save``, ``--report``) is declared
+    and checked first, so bad input writes nothing; they are written together after the run."""
+    from .files import Outputs  # noqa: PLC0415
+    from .resources import resolve_config  # noqa: PLC0415
 
-    _check_output(args.json, "JSON")
-    _check_output(args.save, "run")
-    if args.report is not None:
-        from .report import check_output_dir  # noqa: PLC0415
+    check_draws(args.samples)
+    if getattr(args, "port", None) is not None:
+        from .view import check_port  # noqa: PLC0415
 
-        check_output_dir(args.report)
-    if args.samples < 0:
-        raise ConfigError(None, "--samples", args.samples, "must be >= 0")
-    scenario = load_scenario(config, overrides_from(args), catalog)
-    bar = None
-    if sys.stderr.isatty():
-        from tqdm import tqdm  # noqa: PLC0415
+        check_port(args.port)
+    with Outputs([resolve_config(config), catalog]) as outputs:
+        json_slot = outputs.file("--json", args.json, "JSON")
+        run_slot = outputs.file("--save", args.save, "run file")
+        report_slot = None
+        if args.report is not None:
+            from .report import declare_report_dir  # noqa: PLC0415
 
-        bar = tqdm(total=int(scenario.duration * scenario.rate) + 1, unit="sample",
-                   desc="simulating", leave=False)
+            report_slot = declare_report_dir(outputs, "--report", args.report)
+        scenario = load_scenario(config, overrides_from(args), catalog)
+        bar = None
+        if sys.stderr.isatty():
+            from tqdm import tqdm  # noqa: PLC0415
 
-    def progress(k, steps):
-        if bar is not None:
-            bar.n = k
-            bar.refresh()
+            bar = tqdm(total=int(scenario.duration * scenario.rate) + 1, unit="sample",
+                       desc="simulating", leave=False)
 
-    verdict, setup, run = verify(scenario, samples=args.samples, progress=progress)
-    if bar is not None:
-        bar.close()
-    if args.json is not None:
-        from .files import write_atomic  # noqa: PLC0415
+        def progress(k, steps):
+            if bar is not None:
+                bar.n = k
+                bar.refresh()
 
-        write_atomic(args.json, json.dumps(verdict.as_dict(), indent=2) + "\n")
-    if args.save is not None:
-        save_run(args.save, run)
-    if args.report is not None:
-        from .report import report_command  # noqa: PLC0415
+        try:
+            verdict, setup, run = verify(scenario, samples=args.samples, progress=progress)
+        finally:
+            if bar is not None:
+                bar.close()
+        if json_slot is not None:
+            outputs.put(json_slot, json_text(verdict.as_dict(), "verdict"))
+        if run_slot is not None:
+            outputs.put(run_slot, run_bytes(run))
+        if report_slot is not None:
+            from .report import report_command  # noqa: PLC0415
 
-        # The report runs the scenario again (with its own reconfiguration and figures); the
-        # simulation is deterministic, so its verdict is this one.
-        report_command(config, catalog, args.report, args.samples, False, overrides_from(args))
+            # The report runs the scenario again (with its own reconfiguration and figures); the
+            # simulation is deterministic, so its verdict is this one.
+            report_command(config, catalog, args.report, args.samples, False,
+                           overrides_from(args), outputs=outputs, slot=report_slot)
+        outputs.commit()
     return verdict, run
 
 
@@ -141,7 +162,9 @@ def format_verdict(v: Verdict) -> str:
              f"{s['variant']}, gains {s['preset']}"
              + (f", worst of the nominal run and {v.samples} drawn samples" if v.samples else "")]
     lines += text_table(head, rows)
-    lines.append(f"verdict: {'PASS' if v.passed else 'FAIL'}  ({v.wall_time_s:.2f} s wall for "
+    label = {"pass": "PASS", "fail": "FAIL", "not-certified": "NOT CERTIFIED"}.get(
+        verdict_status(v), "FAIL")
+    lines.append(f"verdict: {label}  ({v.wall_time_s:.2f} s wall for "
                  f"{v.sim_time_s:g} simulated s)")
     lines += [f"  - {r}" for r in v.reasons]
     return "\n".join(lines) + "\n"

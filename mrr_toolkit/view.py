@@ -74,7 +74,8 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ConfigError, InputFileError, MRRError
-from .files import write_atomic_bytes
+from .files import Outputs, write_atomic_bytes
+from .limits import PORT_MAX, PORT_MIN, RUN_BYTES_MAX, current, human_bytes
 
 HOST = "127.0.0.1"
 DEFAULT_PORT = 7000  # Meshcat's own default web port; the first free one from here is used
@@ -145,7 +146,8 @@ class Run:
 
 def save_run(path: Path | str, robot: str, joint_names, t, q, e=None,
              extra: dict | None = None) -> Path:
-    """Write a run file (atomically: a temporary file in the same folder, then ``os.replace``).
+    """Write a run file (by the rules of :class:`~mrr_toolkit.files.Outputs`: a temporary file in
+    the same folder, then ``os.replace``).
 
     Args:
         robot: robot name.
@@ -156,6 +158,12 @@ def save_run(path: Path | str, robot: str, joint_names, t, q, e=None,
         extra: further arrays to store by name (the viewer ignores them), e.g. torques.
     """
     path = Path(path)
+    write_atomic_bytes(path, run_file_bytes(robot, joint_names, t, q, e, extra))
+    return path
+
+
+def run_file_bytes(robot: str, joint_names, t, q, e=None, extra: dict | None = None) -> bytes:
+    """The contents of a run file (arguments as :func:`save_run`)."""
     arrays = {"robot": np.array(str(robot)), "joint_names": np.array([str(n) for n in joint_names]),
               "t": np.asarray(t, dtype=float), "q": np.asarray(q, dtype=float)}
     if e is not None:
@@ -164,8 +172,7 @@ def save_run(path: Path | str, robot: str, joint_names, t, q, e=None,
         arrays[key] = np.asarray(value, dtype=float)
     buffer = io.BytesIO()
     np.savez_compressed(buffer, **arrays)
-    write_atomic_bytes(path, buffer.getvalue())
-    return path
+    return buffer.getvalue()
 
 
 def load_run(path: Path | str, robot=None) -> Run:
@@ -178,11 +185,15 @@ def load_run(path: Path | str, robot=None) -> Run:
         raise InputFileError(path, "is a directory, expected a run file (.npz)")
     expected = (f"a run file holds {', '.join(RUN_KEYS)} and optionally "
                 f"{', '.join(RUN_OPTIONAL_KEYS)}")
+    if not path.is_file():
+        raise InputFileError(path, "is not a regular file (a FIFO, device or socket), expected a "
+                                   "run file (.npz)")
     if not zipfile.is_zipfile(path):
         raise InputFileError(path, f"is not an .npz archive (no zip directory: empty, truncated or "
                                    f"another format); {expected}")
     data = {}
     try:
+        _check_run_size(path)
         with np.load(path, allow_pickle=False) as archive:
             present = set(archive.files)
             missing = [k for k in RUN_KEYS if k not in present]
@@ -202,13 +213,44 @@ def load_run(path: Path | str, robot=None) -> Run:
                                                f"number array") from None
     except InputFileError:
         raise
-    except (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError) as exc:
+    except (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError, KeyError, TypeError,
+            NotImplementedError, RuntimeError) as exc:  # RuntimeError: an encrypted member
         detail = str(exc).splitlines()[0] if str(exc) else exc.__class__.__name__
         raise InputFileError(path, f"is a corrupt .npz archive ({detail})") from None
     run = _check_run(path, data)
     if robot is not None:
         check_run_matches(run, robot)
     return run
+
+
+def _check_run_size(path: Path) -> None:
+    """Refuse a run file whose arrays the viewer reads would decompress to more than
+    :data:`~mrr_toolkit.limits.RUN_BYTES_MAX`, from the zip directory and each array's header
+    (before anything is allocated)."""
+    from numpy.lib import format as npy_format  # noqa: PLC0415
+
+    total = 0
+    with zipfile.ZipFile(path) as archive:
+        names = set(archive.namelist())
+        for key in (*RUN_KEYS, *RUN_OPTIONAL_KEYS):
+            member = f"{key}.npy"
+            if member not in names:
+                continue
+            info = archive.getinfo(member)
+            with archive.open(info) as fh:
+                version = npy_format.read_magic(fh)
+                if version == (1, 0):
+                    shape, _, dtype = npy_format.read_array_header_1_0(fh)
+                else:
+                    shape, _, dtype = npy_format.read_array_header_2_0(fh)
+            count = 1
+            for dim in shape:
+                count *= int(dim)
+            total += max(count * dtype.itemsize, info.file_size)
+    if total > RUN_BYTES_MAX:
+        raise InputFileError(path, f"its arrays {', '.join(RUN_KEYS)} decompress to "
+                                   f"{human_bytes(total)}: at most {human_bytes(RUN_BYTES_MAX)} "
+                                   f"are read (the viewer plays at most {MAX_FRAMES} frames)")
 
 
 def _check_run(path: Path, data: dict) -> Run:
@@ -222,6 +264,9 @@ def _check_run(path: Path, data: dict) -> Run:
     if names.dtype.kind != "U" or names.ndim != 1 or names.size == 0:
         fail(f"key joint_names must be a non-empty 1-D array of strings, found {_describe(names)}")
     n = names.size
+    if n > current().max_modules:
+        fail(f"key joint_names lists {n} joints: at most {current().max_modules} modules "
+             f"(raise it with --max-modules N)")
     arrays = {}
     for key in ("t", "q", "e"):
         if key not in data:
@@ -1021,19 +1066,18 @@ def export_html(path: Path | str, vis) -> Path:
 
     ``vis.static_html()`` of a viewer from :func:`open_viewer`: Meshcat's viewer script, the scene
     and the legend in one page that fetches nothing, so it plays from a file:// URL with no server
-    and no network. Written atomically.
+    and no network. Written by the rules of :class:`~mrr_toolkit.files.Outputs`.
     """
     path = Path(path)
-    _check_output(path)
     write_atomic_bytes(path, vis.static_html().encode("utf-8"))
     return path
 
 
-def _check_output(path: Path) -> None:
-    if path.is_dir():
-        raise InputFileError(path, "is a directory: give a file name for the HTML page")
-    if str(path.parent) and not path.parent.exists():
-        raise InputFileError(path, f"folder {path.parent} does not exist")
+def check_port(port: int | None) -> None:
+    """Refuse a web port outside 0..65535 (0: any free port; ``None``: the first free one from
+    the default)."""
+    if port is not None and not PORT_MIN <= port <= PORT_MAX:
+        raise ConfigError(None, "--port", port, f"a TCP port is from {PORT_MIN} to {PORT_MAX}")
 
 
 # ------------------------------------------------------------------------------------------- CLI
@@ -1067,28 +1111,32 @@ def view_command(config: str | None, catalog: str | None, run: str | None, expor
     """
     from .commands import load_robot  # noqa: PLC0415
     from .model import RobotModel  # noqa: PLC0415
+    from .resources import resolve_config  # noqa: PLC0415
 
-    config_obj = load_robot(config, catalog)
-    if export is not None:
-        _check_output(Path(export))
-    recorded = load_run(run, config_obj) if run is not None else None
-    robot = RobotModel.from_config(config_obj)
-    with open_viewer(port) as vis:
-        if recorded is not None:
-            animate_run(vis, robot, recorded, exaggeration=exaggeration)
-        else:
-            show_robot(vis, robot, exaggeration=exaggeration)
-        if export is not None:
-            export_html(export, vis)
-            print(f"wrote {export}")
-            return 0
-        url = vis.url()
-        print(f"viewer of {robot.name} at {url} (Ctrl-C to stop)", flush=True)
-        if not no_open and _has_display():
-            webbrowser.open(url, new=2)
-        try:
-            while True:
-                time.sleep(0.2)
-        except KeyboardInterrupt:
-            print("viewer stopped")
+    check_port(port)
+    with Outputs([resolve_config(config), catalog, run]) as outputs:
+        slot = outputs.file("--export", export, "HTML page")
+        config_obj = load_robot(config, catalog)
+        recorded = load_run(run, config_obj) if run is not None else None
+        robot = RobotModel.from_config(config_obj)
+        with open_viewer(port) as vis:
+            if recorded is not None:
+                animate_run(vis, robot, recorded, exaggeration=exaggeration)
+            else:
+                show_robot(vis, robot, exaggeration=exaggeration)
+            if slot is not None:
+                outputs.put(slot, vis.static_html())
+                outputs.commit()
+                if export != "-":
+                    print(f"wrote {export}")
+                return 0
+            url = vis.url()
+            print(f"viewer of {robot.name} at {url} (Ctrl-C to stop)", flush=True)
+            if not no_open and _has_display():
+                webbrowser.open(url, new=2)
+            try:
+                while True:
+                    time.sleep(0.2)
+            except KeyboardInterrupt:
+                print("viewer stopped")
     return 0

@@ -1,0 +1,115 @@
+"""The limits of untrusted input: physical ranges, and the sizes the toolkit chooses to handle.
+
+Every value read from a robot configuration, a catalog, a URDF, a run file or the command line is
+checked against these before any computation. Two kinds:
+
+* **Physical ranges** (module constants): a value outside is not a robot this toolkit models
+  (a gear ratio of 1e300, a mounting 1e300 m away). They are generous, so that no real module is
+  refused, and they keep every later product of them finite in double precision.
+* **Design limits** (:class:`Limits`): what one run is allowed to cost. A real user may need more,
+  so each is named in its error together with the option that raises it (``--max-modules``,
+  ``--max-steps``). :func:`current` gives the limits in force; :func:`using` sets them for a block
+  (the CLI does this once per command).
+
+Costs measured on the project's machine (2 cores): the bounds grow as n^3.3 in the number of
+joint modules n (pairs and triples of joints; 49 modules took 4.6 min and 7.1 GB), a simulated
+control sample records about :data:`BYTES_PER_STEP_JOINT` bytes per joint.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import contextvars
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass, replace
+
+# ------------------------------------------------------------------------- physical ranges
+#: The largest magnitude of any number read from a file or an option, when no tighter range
+#: applies (keeps sums and products of a few of them finite).
+NUMBER_MAX = 1e9
+MASS_MAX = 1e4          # [kg] a link, a rotor, a payload
+INERTIA_MAX = 1e4       # [kg m^2] any component of an inertia tensor, a rotor inertia
+LENGTH_MAX = 100.0      # [m] any coordinate of a mounting, COM, flange or shape size
+ANGLE_MAX = 100.0       # [rad] mounting angles, joint limits (16 turns)
+GEAR_MAX = 1e4          # [-] gear ratio (harmonic drives reach 160, two stages a few 1000)
+VELOCITY_MAX = 1e3      # [rad/s] joint velocity limit
+EFFORT_MAX = 1e7        # [N m] joint effort limit, link side
+MOTOR_TORQUE_MAX = 1e6  # [N m] motor torque limit, motor side
+FRICTION_MAX = 1e6      # b [N m s/rad], f_c, f_s [N m], f_tau [s^2/rad^2], rho_f [N m]
+SENSOR_FULL_SCALE_MAX = 1e7  # [N m]
+SENSOR_DELAY_MAX = 1.0  # [s]; also at most the run's duration
+GRAVITY_MAX = 100.0     # [m/s^2] per component (10 g)
+RATE_MIN, RATE_MAX = 1.0, 1e6        # control rate [Hz]
+DURATION_MAX = 1e6      # [s]; the step limit usually bites first
+TARGET_ERROR_MAX = 1.0  # [rad] a wanted tracking bound larger than that is not tracking
+SEED_MAX = 2 ** 32 - 1  # seeds are 32-bit
+DRAWS_MAX = 10_000      # --samples: drawn frictions (each a full simulation)
+PORT_MIN, PORT_MAX = 0, 65535  # 0: any free port
+
+# ------------------------------------------------------------------------------ file sizes
+YAML_BYTES_MAX = 1 << 20        # a robot configuration or catalog [bytes]
+YAML_DEPTH_MAX = 64             # nesting of mappings and lists
+YAML_NODES_MAX = 200_000        # nodes after expanding aliases (an alias bomb is refused)
+URDF_BYTES_MAX = 16 << 20       # [bytes]
+RUN_BYTES_MAX = 512 << 20       # arrays the viewer reads from a run file, decompressed [bytes]
+
+#: Recorded arrays, references and noise of a simulation, per control sample and joint [bytes].
+BYTES_PER_STEP_JOINT = 200
+#: Seconds and bytes of ``bounds`` for the 49-module robot that cost 4.6 min and 7.1 GB.
+_BOUNDS_REF = (49, 279.0, 7.1e9)
+
+
+@dataclass(frozen=True)
+class Limits:
+    """The design limits of one command (raise them with the options named).
+
+    Attributes:
+        max_modules: entries of a configuration's module list (``--max-modules``).
+        max_steps: control samples of one simulation, duration [s] * rate [Hz]
+            (``--max-steps``).
+    """
+
+    max_modules: int = 24
+    max_steps: int = 500_000
+
+
+_current: contextvars.ContextVar[Limits] = contextvars.ContextVar("mrr_limits", default=Limits())
+
+
+def current() -> Limits:
+    """The limits in force."""
+    return _current.get()
+
+
+@contextlib.contextmanager
+def using(**changes) -> Iterator[Limits]:
+    """Run a block with some limits changed (``using(max_modules=40)``)."""
+    token = _current.set(replace(_current.get(), **changes))
+    try:
+        yield _current.get()
+    finally:
+        _current.reset(token)
+
+
+def bounds_cost(joints: int) -> tuple[float, float]:
+    """Estimated (time [s], memory [bytes]) of ``bounds`` for ``joints`` joint modules (n^3.3
+    from the measured 49-module robot)."""
+    n, seconds, memory = _BOUNDS_REF
+    scale = (max(joints, 1) / n) ** 3.3
+    return seconds * scale, memory * scale
+
+
+def simulation_bytes(steps: int, joints: int) -> float:
+    """Estimated memory of one simulation [bytes]."""
+    return float(BYTES_PER_STEP_JOINT) * steps * max(joints, 1)
+
+
+def human_bytes(n: float) -> str:
+    """``1.5 GB``-style size."""
+    if not math.isfinite(n):
+        return "unbounded"
+    for unit, size in (("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if n >= size:
+            return f"{n / size:.3g} {unit}"
+    return f"{n:.0f} B"
