@@ -14,7 +14,9 @@ from pathlib import Path
 
 from .catalog import (Frame, FrictionParams, FrictionSpec, Geometry, Inertial, JointModule,
                       JointSpec, RotorSpec, SensorSpec)
+from .config import check_module_count
 from .errors import InputFileError
+from .limits import URDF_BYTES_MAX
 
 
 @dataclass(frozen=True)
@@ -61,47 +63,62 @@ def joint_module_from_dict(d: dict) -> JointModule:
 
 
 def read_urdf_robot(path: Path | str, gravity=(0.0, 0.0, -9.81)) -> UrdfRobot:
-    """Read a URDF written by ``mrr-config build``; one-line errors when it cannot be used."""
+    """Read a URDF written by ``mrr-config build``; one-line errors when it cannot be used.
+
+    The file is validated and its module data cross-checked against its body before anything
+    else reads it (:mod:`mrr_toolkit.validate_urdf`).
+    """
+    from .schema import read_text_input  # noqa: PLC0415
+    from .validate_urdf import (check_against_body, check_gravity, check_structure,  # noqa: PLC0415
+                                datasheet_from_data, refuse_doctype)
+
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        text = read_text_input(path, URDF_BYTES_MAX, "a URDF")
     except FileNotFoundError:
         raise InputFileError(path, "no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputFileError(path, f"cannot be read ({exc.__class__.__name__})") from None
+    except IsADirectoryError:
+        raise InputFileError(path, "is a directory, expected a URDF") from None
+    except UnicodeDecodeError:
+        raise InputFileError(path, "is not UTF-8 text, expected a URDF") from None
+    except OSError as exc:
+        if isinstance(exc, InputFileError):
+            raise
+        raise InputFileError(path, f"cannot be read ({exc.strerror or exc.__class__.__name__})") \
+            from None
+    refuse_doctype(path, text)
     try:
         root = ET.fromstring(text)
     except ET.ParseError as exc:
         raise InputFileError(path, f"not valid XML: {exc}") from None
     if root.tag != "robot":
-        raise InputFileError(path, f"top element is <{root.tag}>, expected a URDF <robot>")
-    block = root.find("mrr_toolkit")
-    if block is None:
+        raise InputFileError(path, f"top element is <{root.tag[:40]}>, expected a URDF <robot>")
+    blocks = root.findall("mrr_toolkit")
+    if not blocks:
         raise InputFileError(path, "has no rotor and sensor data (no <mrr_toolkit> element): "
                                    "build the URDF with `mrr-config build CONFIG -o FILE`, or pass "
                                    "the configuration itself")
-    mimics = {j.get("name"): j.find("mimic") for j in root.iter("joint")}
+    if len(blocks) > 1:
+        raise InputFileError(path, "has more than one <mrr_toolkit> element")
+    block = blocks[0]
     ids, sheets = [], []
-    for element in block.iter("module"):
+    for index, element in enumerate(block.iter("module")):
         try:
             entry = json.loads(element.get("data", ""))
-            sheet = joint_module_from_dict(entry["datasheet"])
-            joint_id = entry["id"]
-        except (ValueError, KeyError, TypeError) as exc:
-            raise InputFileError(path, f"<mrr_toolkit> module data is corrupt ({exc})") from None
-        rotor = mimics.get(f"{joint_id}_rotor_joint")
-        if joint_id not in mimics or rotor is None or rotor.get("joint") != joint_id:
-            raise InputFileError(path, f"joint module {joint_id} has no rotor joint "
-                                       f"'{joint_id}_rotor_joint' with <mimic joint="
-                                       f"\"{joint_id}\">: the URDF lacks its rotor data")
+        except (ValueError, RecursionError) as exc:
+            raise InputFileError(path, f"<mrr_toolkit> module data is corrupt "
+                                       f"({exc.__class__.__name__})") from None
+        joint_id, sheet = datasheet_from_data(path, entry, index)
+        if joint_id in ids:
+            raise InputFileError(path, f"<mrr_toolkit> lists module {joint_id} twice")
         ids.append(joint_id)
         sheets.append(sheet)
     if not ids:
         raise InputFileError(path, "<mrr_toolkit> lists no joint module")
-    if block.get("gravity"):
-        try:
-            gravity = _tuple(block.get("gravity").split())
-        except ValueError:
-            raise InputFileError(path, "<mrr_toolkit gravity> is not three numbers") from None
+    check_module_count(len(ids), len(ids), str(path), "<mrr_toolkit> modules")
+    body = check_structure(path, root, {f"{i}_rotor" for i in ids})
+    check_against_body(path, body, ids, sheets)
+    if block.get("gravity") is not None:
+        gravity = check_gravity(path, block.get("gravity"))
     return UrdfRobot(root.get("name", path.stem), text, tuple(ids), tuple(sheets),
                      _tuple(gravity), str(path))
