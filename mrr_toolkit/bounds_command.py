@@ -54,7 +54,7 @@ def bounds_command(arg: str | None, catalog: str | None, preset: str | None,
                                            "rate": rate}, catalog)
             report = scenario_bounds(scenario, RobotModel.from_config(scenario.config))
         if slot is not None:
-            outputs.put(slot, json_text(report.as_dict(), "bounds"))
+            outputs.put(slot, json_text(report.as_dict()))
             outputs.commit()
     return report
 

@@ -33,7 +33,7 @@ import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .errors import NumericalError, OutputFileError
+from .errors import OutputFileError
 
 STDOUT = "-"
 _TMP_SUFFIX = ".mrr-tmp"
@@ -349,32 +349,21 @@ def _merge_folder(s: _Slot) -> None:
             (s.target / rel).unlink()
 
 
-def json_text(data: dict, what: str) -> str:
-    """``data`` as indented JSON; a non-finite number (which JSON cannot hold) is an error naming
-    where it is, never a bare ``NaN`` in the file."""
-    try:
-        return json.dumps(data, indent=2, allow_nan=False) + "\n"
-    except ValueError:
-        where = _non_finite_path(data, what) or what
-        raise NumericalError(where, "a computed value is not finite (NaN or infinite): the "
-                                    "result is not written") from None
+def json_text(data: dict) -> str:
+    """``data`` as indented, valid JSON. JSON has no infinity nor NaN: a value that is not a
+    finite number (an unbounded or uncertified bound, a ratio of two such) is written as
+    ``null``, never as a bare ``NaN`` that JSON readers refuse."""
+    return json.dumps(_non_finite_as_null(data), indent=2, allow_nan=False) + "\n"
 
 
-def _non_finite_path(value, path: str) -> str | None:
+def _non_finite_as_null(value):
     if isinstance(value, float) and not math.isfinite(value):
-        return path
-    if isinstance(value, dict):
-        items = value.items()
-    elif isinstance(value, (list, tuple)):
-        items = enumerate(value)
-    else:
         return None
-    for key, item in items:
-        found = _non_finite_path(item, f"{path}[{key}]" if isinstance(key, int)
-                                 else f"{path}.{key}")
-        if found:
-            return found
-    return None
+    if isinstance(value, dict):
+        return {k: _non_finite_as_null(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_non_finite_as_null(v) for v in value]
+    return value
 
 
 def write_atomic(path: Path | str, text: str) -> None:

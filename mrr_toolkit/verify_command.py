@@ -136,7 +136,7 @@ def verify_command(config, catalog, args) -> tuple[Verdict, SimResult]:
             if bar is not None:
                 bar.close()
         if json_slot is not None:
-            outputs.put(json_slot, json_text(verdict.as_dict(), "verdict"))
+            outputs.put(json_slot, json_text(verdict.as_dict()))
         if run_slot is not None:
             outputs.put(run_slot, run_bytes(run))
         if report_slot is not None:
