@@ -101,23 +101,6 @@ class UrdfMismatchError(InputFileError):
     """A URDF's body (links, joints, mimic) disagrees with the module data it carries."""
 
 
-class NumericalError(MRRError, ArithmeticError):
-    """A computed result is not a finite number (a case the input checks did not foresee).
-
-    Attributes:
-        where: the result's field path.
-        reason: what went wrong.
-    """
-
-    def __init__(self, where: str, reason: str):
-        self.where = where
-        self.reason = reason
-        super().__init__(f"{cut(where, FIELD_CHARS)}: {cut(reason, REASON_CHARS)}")
-
-    def __reduce__(self):
-        return type(self), (self.where, self.reason)
-
-
 class InfeasibleError(MRRError, ValueError):
     """A requested design target cannot be met (names the joint and the term that prevent it)."""
 
