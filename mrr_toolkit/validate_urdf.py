@@ -97,6 +97,34 @@ def _inertial(path, link, what: str) -> tuple[Inertial, np.ndarray] | None:
     return Inertial(mass, tuple(float(x) for x in xyz), **values), rpy
 
 
+_SHAPES = {"box": (("size", 3),), "cylinder": (("length", 1), ("radius", 1)),
+           "sphere": (("radius", 1),)}
+
+
+def _check_shape(path, element, what: str) -> None:
+    """A ``<visual>`` or ``<collision>``: finite origin, one geometry with finite positive sizes
+    (or a mesh file name)."""
+    _origin(path, element, what)
+    geometry = element.find("geometry")
+    shapes = [] if geometry is None else list(geometry)
+    if len(shapes) != 1 or shapes[0].tag not in (*_SHAPES, "mesh"):
+        _fail(path, f"{what}: <geometry> must hold one of box, cylinder, sphere or mesh")
+    shape = shapes[0]
+    if shape.tag == "mesh":
+        if not shape.get("filename"):
+            _fail(path, f"{what}: <mesh> has no filename")
+        if shape.get("scale") is not None:
+            _numbers(path, shape.get("scale"), 3, f"{what} mesh scale", 1e6)
+        return
+    for attribute, n in _SHAPES[shape.tag]:
+        values = _numbers(path, shape.get(attribute), n, f"{what} {shape.tag} {attribute}")
+        if values.min() <= 0:
+            _fail(path, f"{what} {shape.tag} {attribute} = {_vec(values)}: must be > 0 m")
+    material = element.find("material")
+    if material is not None and not material.get("name") and material.find("color") is None:
+        _fail(path, f"{what}: <material> has neither a name nor a colour")
+
+
 def check_structure(path, root: ET.Element, rotors: set[str]) -> dict:
     """Check the URDF body; returns ``{"links", "joints", "parent_of", "root"}``.
 
@@ -163,11 +191,29 @@ def check_structure(path, root: ET.Element, rotors: set[str]) -> dict:
                 _fail(path, f"{what}: limits inverted (lower {lower:g} > upper {upper:g})")
             _number(path, limit, "velocity", what, low=0.0)
             _number(path, limit, "effort", what, low=0.0)
+        for tag, keys, low in (("dynamics", ("damping", "friction"), 0.0),
+                               ("calibration", ("rising", "falling"), None),
+                               ("safety_controller", ("soft_lower_limit", "soft_upper_limit",
+                                                      "k_position", "k_velocity"), None)):
+            for element in joint.findall(tag):
+                for key in keys:
+                    if element.get(key) is not None:
+                        _number(path, element, key, f"{what} {tag}", low=low)
         mimic = joint.find("mimic")
         if mimic is not None:
             for key in ("multiplier", "offset"):
                 if mimic.get(key) is not None:
                     _number(path, mimic, key, f"{what} mimic", limit=1e9)
+    for name, link in links.items():
+        for kind in ("visual", "collision"):
+            for shape in link.findall(kind):
+                _check_shape(path, shape, f"link {cut(name, 60)} {kind}")
+    for material in root.iter("material"):
+        color = material.find("color")
+        if color is not None:
+            rgba = _numbers(path, color.get("rgba"), 4, "material color rgba", 1.0)
+            if rgba.min() < 0:
+                _fail(path, f"material color rgba {_vec(rgba)}: each must be in [0, 1]")
     roots = [name for name in links if name not in parent_of]
     if len(roots) != 1:
         shown = ", ".join(cut(r, 40) for r in roots[:4]) + (" ..." if len(roots) > 4 else "")
