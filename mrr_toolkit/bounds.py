@@ -38,6 +38,7 @@ import numpy as np
 
 from .catalog import FRICTION_NAMES, SensorSpec
 from .coupling import chain_constants, coupling_terms, pair_indices, triple_indices
+from .envelope import Certificate, EnvelopeProblem, joint_loop
 from .errors import ConfigError, InfeasibleError
 from .friction import linearisation_remainder_bound, parameter_split, regressor_bounds
 from .gains import PAPER_GAINS, Channel, Gains, auto_gains, epsilon_of, robust_gain
@@ -110,6 +111,7 @@ class JointBounds:
     loop_gain: float
     loop_gain_ceiling: float
     notes: tuple[str, ...] = field(default=())
+    ultimate_bound: float = math.nan
 
     def as_dict(self) -> dict:
         return {
@@ -119,6 +121,7 @@ class JointBounds:
             "accel_bound": self.accel_bound, "vel_bound": self.vel_bound,
             "rho": self.rho, "gains": self.gains.as_dict(),
             "c": self.c, "r_bound": self.r_bound, "predicted_bound": self.predicted_bound,
+            "ultimate_bound": self.ultimate_bound,
             "r_bound_paper_S": self.r_bound_paper_S,
             "loop_gain": self.loop_gain, "loop_gain_ceiling": self.loop_gain_ceiling,
             "notes": list(self.notes),
@@ -136,10 +139,25 @@ class BoundsReport:
     rate: float
     property1_holds: bool
     sensor_load: tuple = ()
+    certificate: Certificate | None = None
+    variant: str = "paper"
+
+    @property
+    def certified(self) -> bool:
+        """True when the envelope's fixed point closed and every bound is finite."""
+        return (self.certificate is not None and self.certificate.certified
+                and all(math.isfinite(j.predicted_bound) for j in self.joints))
 
     def as_dict(self) -> dict:
+        cert = self.certificate
         return {"robot": self.robot, "preset": self.preset, "target_error": self.target_error,
-                "control_rate": self.rate, "property1_holds": self.property1_holds,
+                "control_rate": self.rate, "variant": self.variant,
+                "property1_holds": self.property1_holds,
+                "certified": self.certified,
+                "certificate": None if cert is None else {
+                    "certified": cert.certified, "passes": cert.passes,
+                    "substeps": cert.substeps, "reasons": list(cert.reasons),
+                    "envelope": cert.summary([j.name for j in self.joints])},
                 "joints": [j.as_dict() for j in self.joints],
                 "sensor_load": [s.as_dict() for s in self.sensor_load]}
 
@@ -231,7 +249,9 @@ def _smallest_target(design, start: float) -> float | None:
 def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
                   target_error: float | None = None, rate: float = 1000.0,
                   initial_error=None, p1: Property1 | None = None,
-                  sensors=None, duration: float | None = None) -> BoundsReport:
+                  sensors=None, duration: float | None = None, substeps: int = 2,
+                  variant: str = "paper", sensor_models=None,
+                  payload_change=None) -> BoundsReport:
     """Bounds, gains and predicted tracking bounds of every joint, from the base up.
 
     Args:
@@ -244,7 +264,17 @@ def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
         sensors: per joint, the :class:`SensorSpec` the robot runs with, when it is not the
             datasheet's (a scenario's sensor values).
         duration: [s] when given, the sensor load along the reference over that time is added
-            (:mod:`mrr_toolkit.sensor_load`): the one result that depends on modules above.
+            (:mod:`mrr_toolkit.sensor_load`): the one result that depends on modules above;
+            and the certified envelope of the sampled loop (:mod:`mrr_toolkit.envelope`) over
+            that time is derived: each joint's ``predicted_bound`` is then its maximum, and its
+            ``vel_bound``, ``accel_bound`` the largest |qd_d| + |e_dot| and |qdd_d| + |e_ddot|
+            it allows. Without ``duration`` they are the continuous-time ultimate bounds.
+        substeps: plant steps per control sample (where the envelope is evaluated).
+        variant: the controller that runs (``paper``, ``no-sensor``, ``pd``): the envelope is
+            derived for it.
+        sensor_models: per joint, the :class:`mrr_toolkit.sensors.SensorModel` (ripple mode)
+            the robot runs with (default: the datasheet's, ripple of the reading).
+        payload_change: ``(time [s], pinocchio.Inertia)`` added to the last link, as simulated.
     """
     if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0):
         raise ConfigError(None, "rate", rate, "the control rate must be > 0 Hz")
@@ -323,7 +353,9 @@ def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
         lam = gains.lam
         # Ultimate bound (the epsilons alone, not the weights, enter c).
         chs0, _ = channels_for(ref.qd_max)
-        c = sum(ch.rho * epsilon_of(gains, ch) for ch in chs0)
+        # A channel whose weight is identically zero neither acts nor disturbs: it is dropped.
+        c = sum(ch.rho * epsilon_of(gains, ch) for ch in chs0
+                if ch.weight > 0 and math.isfinite(epsilon_of(gains, ch)))
         r_bar = (d + math.sqrt(d * d + lam * M * c)) / (2 * lam * M)
         r_paper = math.sqrt(c / (2 * lam * M)) if c > 0 else 0.0
         r_max = max(abs(ed0 + lam * e0), r_bar)
@@ -341,9 +373,6 @@ def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
         acc[i] = ref.qdd_max + r_dot_max + lam * e_dot_max
         loop = lam + robust_gain(gains, chs, M)
         notes = []
-        if sensor.delay > 0:
-            notes.append(f"sensor delay {sensor.delay:g} s is not in the bound; "
-                         "verification measures its effect")
         if loop > loop_gain_ceiling(rate):
             notes.append(f"loop gain {loop:.3g} 1/s exceeds the {loop_gain_ceiling(rate):g} 1/s "
                          f"ceiling of a {rate:g} Hz controller")
@@ -364,8 +393,54 @@ def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
         }
         joints.append(JointBounds(names[i], i, M, pairs, triples, rho, gains, tuple(chs), c,
                                   r_bar, r_bar / lam, r_paper, float(vel[i]), float(acc[i]),
-                                  loop, loop_gain_ceiling(rate), tuple(notes)))
+                                  loop, loop_gain_ceiling(rate), tuple(notes),
+                                  ultimate_bound=r_bar / lam))
     holds = bool(np.all(np.abs(np.r_[p1.actual[0].ravel(), p1.actual[1].ravel()]) <= 1 + 1e-12))
     load = () if duration is None else reference_sensor_load(robot, reference, duration)
+    cert = None
+    if duration is not None:
+        cert, joints = _certify(robot, joints, reference, rate, substeps, duration, variant,
+                                sensors, sensor_models, initial_error, payload_change)
+        if preset == "auto" and cert.certified:
+            worst = max(range(n), key=lambda i: joints[i].predicted_bound)
+            if joints[worst].predicted_bound > target_error:
+                env = cert.joints[worst]
+                reach = max(j.predicted_bound for j in joints)
+                raise InfeasibleError(
+                    names[worst], env.dominant_term(),
+                    f"its certified envelope reaches {joints[worst].predicted_bound:.3g} rad, "
+                    f"above the target {target_error:g} rad (largest disturbance: "
+                    f"{env.dominant_term()}); the smallest target this robot is certified for "
+                    f"with these gains is {reach:.2g} rad")
     return BoundsReport(robot.name, tuple(joints), preset, target_error, float(rate), holds,
-                        load)
+                        load, cert, variant)
+
+
+def _certify(robot, joints, reference, rate, substeps, duration, variant, sensors,
+             sensor_models, initial_error, payload_change):
+    """The envelope certificate, and the joints' bounds replaced by the envelope's."""
+    import dataclasses  # noqa: PLC0415
+
+    from .sensors import SensorModel  # noqa: PLC0415
+
+    if sensor_models is None:
+        specs = sensors if sensors is not None else [m.sensor for m in robot.modules]
+        sensor_models = [SensorModel(s) for s in specs]
+    problem = EnvelopeProblem(robot, reference, rate, substeps, duration, variant,
+                              sensor_models, initial_error, payload_change)
+    index = {name: i for i, name in enumerate(robot.joint_names)}
+    loops = [joint_loop(robot, i, jb, variant, index) for i, jb in enumerate(joints)]
+    cert = problem.certify(loops)
+    out = []
+    for i, jb in enumerate(joints):
+        if cert.certified:
+            env = cert.joints[i]
+            vel = float(np.max(problem.qd_abs[:, i] + env.e_dot))
+            acc = float(np.max(problem.qdd_abs[:, i] + env.e_ddot))
+            out.append(dataclasses.replace(jb, predicted_bound=env.max_error, vel_bound=vel,
+                                           accel_bound=acc, ultimate_bound=jb.predicted_bound))
+        else:
+            out.append(dataclasses.replace(jb, predicted_bound=math.inf,
+                                           ultimate_bound=jb.predicted_bound,
+                                           notes=jb.notes + cert.reasons))
+    return cert, out

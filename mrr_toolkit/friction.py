@@ -94,3 +94,60 @@ def linearisation_remainder_bound(spec: FrictionSpec, n_v: int = 20001, n_tau: i
     # dR/dt = -s w e^{-t w} + hs w e^{-ht w}, and w e^{-t w} <= 1 / (e t)
     dR_dt = s_abs / (math.e * t_min) + (hs / (math.e * ht) if ht > 0 else hs * w_max)
     return peak + 0.5 * (dR_dw * dw + dR_dt * dt)
+
+
+def _stribeck_slope(f_s: float, f_tau: float) -> float:
+    """max over v of |d/dv f_s exp(-f_tau v^2)| = f_s sqrt(2 f_tau / e) [N m s/rad]."""
+    return f_s * math.sqrt(2.0 * max(f_tau, 0.0) / math.e)
+
+
+def window_bounds(spec: FrictionSpec, v_lo, v_hi, dv, n_split: int = 4):
+    """Friction mismatch bounds over velocity windows, for the certified envelope.
+
+    The controller applies hat f(qd_k) at the sample; the plant's friction is f(q(t), qd(t))
+    with parameters anywhere in the datasheet box (plus |f_q| <= rho_f). For each window
+    ``[v_lo, v_hi]`` [rad/s] that holds both qd_k and qd(t), and ``dv`` [rad/s] a bound on
+    |qd_k - qd(t)| within the sample, arrays of shape (K,):
+
+    Returns:
+        (F, P, Ybar): F [N m] bounds |hat f(qd_k) - f(qd(t))| when qd_k and qd(t) have the same
+        sign (rho_f included); P [N m] the extra when they do not, or when one is 0 (the joint
+        stuck: friction anywhere up to the static limit f_c + f_s), nonzero only where the
+        window holds 0; Ybar (4, K) bounds |Y_n(qd_k)| (eq. 13) over the window.
+
+    The same-sign mismatch ``m(v) = hat f(v) - f(v)`` is bounded between two smooth functions
+    of |v| (the box's extreme parameters); their maxima over the window come from ``n_split``
+    sub-intervals' end points plus a Lipschitz margin, so the values are upper bounds.
+    """
+    v_lo, v_hi, dv = (np.asarray(x, float) for x in (v_lo, v_hi, dv))
+    nom, lo, hi = spec.nominal, spec.low, spec.high
+    crosses = (v_lo <= 0.0) & (v_hi >= 0.0)
+    a = np.where(crosses, 0.0, np.minimum(np.abs(v_lo), np.abs(v_hi)))
+    b = np.maximum(np.abs(v_lo), np.abs(v_hi))
+
+    def m_hi(u):
+        return ((nom.b - lo.b) * u + (nom.f_c - lo.f_c) + nom.f_s * np.exp(-nom.f_tau * u * u)
+                - lo.f_s * np.exp(-hi.f_tau * u * u))
+
+    def m_lo(u):
+        return ((nom.b - hi.b) * u + (nom.f_c - hi.f_c) + nom.f_s * np.exp(-nom.f_tau * u * u)
+                - hi.f_s * np.exp(-lo.f_tau * u * u))
+
+    L = (max(abs(nom.b - lo.b), abs(nom.b - hi.b)) + _stribeck_slope(nom.f_s, nom.f_tau)
+         + _stribeck_slope(hi.f_s, hi.f_tau))
+    peak = np.zeros_like(a)
+    for j in range(n_split + 1):
+        u = a + (b - a) * (j / n_split)
+        peak = np.maximum(peak, np.maximum(np.abs(m_hi(u)), np.abs(m_lo(u))))
+    peak += L * (b - a) / (2 * n_split)
+    hat_slope = abs(nom.b) + _stribeck_slope(nom.f_s, nom.f_tau)
+    F = peak + hat_slope * dv + spec.rho_f
+    P = np.where(crosses, nom.f_c + nom.f_s + abs(nom.b) * b + hi.f_c + hi.f_s + hi.b * b, 0.0)
+    # |Y_n| over the window: |qd|, 1, exp(-hat f_tau qd^2), hat f_s qd^2 exp(-hat f_tau qd^2).
+    y4_at = (lambda u: nom.f_s * u * u * np.exp(-nom.f_tau * u * u))
+    y4 = np.maximum(y4_at(a), y4_at(b))
+    if nom.f_tau > 0:
+        u_peak = 1.0 / math.sqrt(nom.f_tau)
+        y4 = np.where((a <= u_peak) & (u_peak <= b), nom.f_s / (math.e * nom.f_tau), y4)
+    Ybar = np.stack([b, np.ones_like(b), np.exp(-nom.f_tau * a * a), y4])
+    return F, P, Ybar

@@ -48,3 +48,71 @@ def reference_sensor_load(robot: RobotModel, references, duration: float,
     return tuple(SensorLoad(name, float(abs(tau[peak[i], i])), float(t[peak[i]]),
                             robot.modules[i].sensor.full_scale)
                  for i, name in enumerate(robot.joint_names))
+
+
+@dataclass(frozen=True)
+class SensorProfile:
+    """The sensor torques along the reference and their sensitivity to tracking errors.
+
+    Attributes:
+        tau_ref: (K, n) tau_s [N m] of the plant moving exactly along the reference, at the
+            control samples.
+        S: (n, n) max |d tau_s_i / d qdd_j| [kg m^2] along the reference (exact: tau_s is linear
+            in the accelerations; the rotors turn gamma_j times as fast as their joints).
+        Bq: (n, n) max |d tau_s_i / d q_j| [N m / rad]; Bv: (n, n) max |d tau_s_i / d qd_j|
+            [N m s / rad]. Evaluated every ``every`` samples and taken with a factor
+            ``SENSITIVITY_MARGIN`` for the variation in between.
+    """
+
+    tau_ref: np.ndarray
+    S: np.ndarray
+    Bq: np.ndarray
+    Bv: np.ndarray
+    S_diag: np.ndarray
+
+
+#: Safety factor on sensitivities evaluated at decimated points of the reference.
+SENSITIVITY_MARGIN = 1.25
+
+
+def reference_sensor_profile(robot: RobotModel, references, t: np.ndarray, payload_change=None,
+                             every: int = 20) -> SensorProfile:
+    """tau_s along the reference at times ``t`` [s] and its sensitivities (see
+    :class:`SensorProfile`). ``payload_change``: ``(time [s], pinocchio.Inertia)`` added to the
+    last link from that time on, as in the simulation."""
+    import pinocchio as pin  # noqa: PLC0415
+
+    n = robot.n
+    states = [r.evaluate(t) for r in references]
+    q, qd, qdd = (np.column_stack([s[k] for s in states]) for k in range(3))
+    models = [robot.model_full]
+    if payload_change is not None:
+        mf = robot.model_full.copy()
+        fj = mf.getJointId(robot.joint_names[-1])
+        mf.inertias[fj] = mf.inertias[fj] + payload_change[1]
+        models.append(mf)
+    datas = [m.createData() for m in models]
+    after = (np.zeros(t.size, bool) if payload_change is None
+             else t >= payload_change[0] - 1e-12)
+    lv, rv = robot._link_v, robot._rotor_v
+    tau = np.empty((t.size, n))
+    S_diag = np.empty((t.size, n))
+    S = np.zeros((n, n))
+    Bq = np.zeros((n, n))
+    Bv = np.zeros((n, n))
+    for k in range(t.size):
+        w = int(after[k])
+        qf, vf, af = robot.expand(q[k], qd[k], qdd[k])
+        tau[k] = pin.rnea(models[w], datas[w], qf, vf, af)[lv]
+        up = np.triu(pin.crba(models[w], datas[w], qf))  # Pinocchio fills the upper triangle
+        # Own load: the link joint's diagonal plus the joint's own rotor (0: it sits inboard).
+        S_diag[k] = up[lv, lv] + robot.gear * (up[lv, rv] + up[rv, lv])
+        if k % every == 0 or k == t.size - 1:
+            pin.computeRNEADerivatives(models[w], datas[w], qf, vf, af)
+            d = datas[w]
+            Mf = np.triu(d.M) + np.triu(d.M, 1).T
+            for name, full, out in (("a", Mf, S), ("q", d.dtau_dq, Bq), ("v", d.dtau_dv, Bv)):
+                red = full[lv][:, lv] + full[lv][:, rv] * robot.gear[None, :]
+                np.maximum(out, np.abs(red), out=out)
+    m = SENSITIVITY_MARGIN
+    return SensorProfile(tau, S * m, Bq * m, Bv * m, S_diag)

@@ -20,6 +20,7 @@ import numpy as np
 from numba import njit
 
 from .controller import DistributedController, controller_step
+from .envelope import NOISE_SIGMAS
 from .model import RobotModel
 from .plant import X_GEAR, X_MEAS, X_Q, X_QD, X_QDD, X_TAU, new_state, plant_step
 from .sensors import delayed, measure, pack_sensors
@@ -33,7 +34,8 @@ class SimResult:
         t [s]; q, q_d [rad]; qd [rad/s]; e = q - q_d [rad]; tau: motor torques [N m];
         tau_s: true sensor torques [N m]; tau_s_meas: what the controllers read [N m];
         diverged: None, or (time [s], joint name, reason); wall_time [s]; reversals: count of
-        velocity reversals located within plant steps.
+        velocity reversals located within plant steps; e_plant: (N substeps + 1, n) e [rad] at
+        every plant step (t = m T / substeps), for the check against the certified envelope.
     """
 
     robot: str
@@ -49,6 +51,7 @@ class SimResult:
     diverged: tuple | None
     wall_time: float
     reversals: int
+    e_plant: np.ndarray | None = None
 
 
 @njit(cache=True)
@@ -122,7 +125,9 @@ def simulate(robot: RobotModel, controller: DistributedController, references, f
     X = new_state(q, qd, robot.gear)
     fr = np.array([f.row() for f in friction])
     SENS = np.column_stack([pack_sensors(sensors), [s.spec.delay * rate for s in sensors]])
-    noise = np.random.default_rng(seed).standard_normal((steps, n))
+    # Gaussian noise truncated at NOISE_SIGMAS: a bounded noise, as the certificate assumes.
+    noise = np.clip(np.random.default_rng(seed).standard_normal((steps, n)), -NOISE_SIGMAS,
+                    NOISE_SIGMAS)
     P, C, state = controller.packed()
 
     model, data = robot.model, robot.model.createData()
@@ -137,6 +142,10 @@ def simulate(robot: RobotModel, controller: DistributedController, references, f
     L = np.zeros((n, n))
     REC = np.zeros((5, steps, n))
     h = T / substeps
+    t_plant = np.arange(steps * substeps + 1) * h
+    ref_plant = np.column_stack([r.evaluate(t_plant)[0] for r in references])
+    Qp = np.empty((steps * substeps + 1, n))
+    Qp[0] = q
     reversals = 0
     diverged = None
     last = steps
@@ -154,9 +163,10 @@ def simulate(robot: RobotModel, controller: DistributedController, references, f
         _expand(X, IDX, qf, vf, af)
         _control_tick(k, T, rnea(mf, df, qf, vf, af), X, IDX, P, C, SENS, state, REF, hist,
                       noise, REC)
-        for _ in range(substeps):
+        for m in range(substeps):
             reversals += plant_step(crba(model, data, xq), nle(model, data, xq, xqd), X, fr, h,
                                     L)
+            Qp[k * substeps + m + 1] = xq
         if k % check_every == 0:
             if progress is not None:
                 progress(k, steps)
@@ -169,5 +179,7 @@ def simulate(robot: RobotModel, controller: DistributedController, references, f
                 break
     wall = time.perf_counter() - start
     rq_, rqd, rtau, rts, rtm = (a[:last] for a in REC)
+    lp = last * substeps + 1
     return SimResult(robot.name, robot.joint_names, t[:last], rq_, rqd, ref_q[:last],
-                     rq_ - ref_q[:last], rtau, rts, rtm, diverged, wall, reversals)
+                     rq_ - ref_q[:last], rtau, rts, rtm, diverged, wall, reversals,
+                     Qp[:lp] - ref_plant[:lp])

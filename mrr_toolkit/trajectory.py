@@ -1,7 +1,8 @@
 """Reference trajectories, with exact bounds on their velocity and acceleration.
 
 Property 2 needs, for every joint, bounds on the reference's own velocity [rad/s] and
-acceleration [rad/s^2]; each trajectory states them exactly (``qd_max``, ``qdd_max``).
+acceleration [rad/s^2]; each trajectory states them exactly (``qd_max``, ``qdd_max``), and the
+certified envelope also the largest jerk (``jerk_max`` [rad/s^3]).
 ``evaluate(t)`` gives (q_d, qd_d, qdd_d) at times ``t`` [s].
 """
 
@@ -30,6 +31,11 @@ class _Harmonic:
     def qdd_max(self) -> float:
         """max |qdd_d| [rad/s^2]."""
         return abs(self.amplitude) * self.omega ** 2
+
+    @property
+    def jerk_max(self) -> float:
+        """max |d qdd_d / dt| [rad/s^3]."""
+        return abs(self.amplitude) * self.omega ** 3
 
 
 @dataclass(frozen=True)
@@ -79,6 +85,11 @@ class QuinticReference:
     @property
     def qdd_max(self) -> float:
         return 10.0 / math.sqrt(3.0) * abs(self.goal - self.start) / self.duration ** 2
+
+    @property
+    def jerk_max(self) -> float:
+        """max |d qdd_d / dt| [rad/s^3] (at the start and the end of the move)."""
+        return 60.0 * abs(self.goal - self.start) / self.duration ** 3
 
     def evaluate(self, t):
         t = np.asarray(t, float)

@@ -3,7 +3,9 @@
 Checks, each a reason for a ``fail`` verdict:
 
 * divergence (NaN or runaway), with the time and the joint;
-* every joint's max |e| (after ``transient``) against its predicted ultimate bound;
+* every joint's |e| at every plant step against its certified envelope
+  (:mod:`mrr_toolkit.envelope`); max |e| after ``transient`` is reported beside the envelope's
+  maximum (``predicted_bound``);
 * the realised |qd| and |qdd| of every joint with joints above it against the Property 2
   bounds those joints were designed with;
 * motor torques against the motor's limit (a saturated actuator voids the analysis);
@@ -45,14 +47,8 @@ class Setup:
     sensors: tuple
 
     def run(self, friction=None, seed=None, progress=None) -> SimResult:
-        import pinocchio as pin  # noqa: PLC0415
-
         s = self.scenario
-        payload = None
-        if s.payload_change is not None:
-            p = s.payload_change.inertial
-            payload = (s.payload_change.time,
-                       pin.Inertia(p.mass, np.array(p.com), p.inertia_matrix()))
+        payload = payload_inertia(s)
         self.controller.reset()
         return simulate(self.robot, self.controller, s.trajectories,
                         friction if friction is not None else self.friction, self.sensors,
@@ -94,13 +90,26 @@ def initial_error(s: Scenario, n: int) -> list:
     return [(q0[i] - float(ref[i][0]), qd0[i] - float(ref[i][1])) for i in range(n)]
 
 
+def payload_inertia(s: Scenario):
+    """The scenario's payload change as ``(time [s], pinocchio.Inertia)``, or None."""
+    if s.payload_change is None:
+        return None
+    import pinocchio as pin  # noqa: PLC0415
+
+    p = s.payload_change.inertial
+    return (s.payload_change.time, pin.Inertia(p.mass, np.array(p.com), p.inertia_matrix()))
+
+
 def scenario_bounds(s: Scenario, robot: RobotModel) -> BoundsReport:
-    """The bounds and gains a scenario's controllers are designed with."""
+    """The bounds and gains a scenario's controllers are designed with, and the certified
+    envelope of the loop the scenario runs (its variant, rate, sensors, payload change)."""
+    models = _sensor_models(s, robot)
     return derive_bounds(robot, reference=s.trajectories, preset=s.preset,
                          target_error=s.target_error, rate=s.rate,
                          initial_error=initial_error(s, robot.n),
-                         sensors=[m.spec for m in _sensor_models(s, robot)],
-                         duration=s.duration)
+                         sensors=[m.spec for m in models], duration=s.duration,
+                         substeps=s.substeps, variant=s.variant, sensor_models=models,
+                         payload_change=payload_inertia(s))
 
 
 def prepare(s: Scenario, robot: RobotModel | None = None) -> Setup:
@@ -128,6 +137,7 @@ class JointCheck:
     motor_torque_limit: float
     max_sensor_torque: float
     sensor_full_scale: float
+    envelope_use: float = math.nan
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -135,7 +145,13 @@ class JointCheck:
 
 @dataclass(frozen=True)
 class Verdict:
-    """The outcome of ``verify``: pass or fail, every reason, per joint numbers."""
+    """The outcome of ``verify``: every reason, per joint numbers, and the ``status``:
+
+    ``pass`` (the run stayed within its certified envelope and every check held), ``fail`` (a
+    check failed: divergence, envelope exceeded, saturation, sensor range, datasheet), or
+    ``not-certified`` (every check held, but no certificate covers what ran: the envelope's
+    fixed point did not close, or a bound is not finite). ``passed`` is True for ``pass`` only.
+    """
 
     robot: str
     passed: bool
@@ -145,9 +161,14 @@ class Verdict:
     wall_time_s: float
     samples: int = 0
     sim_time_s: float = 0.0
+    status: str = ""
+
+    def __post_init__(self):
+        if not self.status:
+            object.__setattr__(self, "status", "pass" if self.passed else "fail")
 
     def as_dict(self) -> dict:
-        return {"robot": self.robot, "verdict": "pass" if self.passed else "fail",
+        return {"robot": self.robot, "verdict": self.status,
                 "reasons": list(self.reasons), "joints": [j.as_dict() for j in self.joints],
                 "scenario": self.scenario, "samples": self.samples,
                 "wall_time_s": self.wall_time_s, "simulated_s": self.sim_time_s}
@@ -180,20 +201,36 @@ def check_run(setup: Setup, run: SimResult, friction=None) -> tuple[list, list]:
         reasons.append(f"diverged at t = {t:.3f} s on joint {joint}: {why}")
     after = run.t >= s.transient
     qdd = np.gradient(run.qd, run.t, axis=0) if len(run.t) > 2 else np.zeros_like(run.qd)
+    ep = run.e_plant if run.e_plant is not None else run.e
+    t_plant = np.arange(ep.shape[0]) / (s.rate * (s.substeps if run.e_plant is not None else 1))
+    after_p = t_plant >= s.transient
+    cert = b.certificate
     checks = []
     for i, name in enumerate(robot.joint_names):
         jb = b.joints[i]
         sheet = robot.modules[i]
         e = run.e[after, i] if after.any() else run.e[:, i]
+        e_p = np.abs(ep[after_p, i] if after_p.any() else ep[:, i])
+        use = math.nan
+        if cert is not None and cert.certified and run.e_plant is not None:
+            # The run against its envelope at every plant step, from t = 0.
+            env = cert.joints[i].e_plant
+            m = min(env.size, ep.shape[0])
+            ratio = np.abs(ep[:m, i]) / np.maximum(env[:m], 1e-300)
+            use = float(ratio.max())
+            if use > 1.0:
+                k = int(ratio.argmax())
+                reasons.append(f"{name}: |e| = {abs(ep[k, i]):.3e} rad at t = {t_plant[k]:.4f} s "
+                               f"leaves its certified envelope {env[k]:.3e} rad")
         c = JointCheck(
-            name=name, max_abs_error=float(np.abs(e).max()),
+            name=name, max_abs_error=float(e_p.max()),
             rms_error=float(np.sqrt(np.mean(e ** 2))), predicted_bound=jb.predicted_bound,
             max_velocity=float(np.abs(run.qd[:, i]).max()), vel_bound=jb.vel_bound,
             max_acceleration=float(np.abs(qdd[:, i]).max()), accel_bound=jb.accel_bound,
             max_motor_torque=float(np.abs(run.tau[:, i]).max()),
             motor_torque_limit=sheet.motor_torque_limit,
             max_sensor_torque=float(np.abs(run.tau_s[:, i]).max()),
-            sensor_full_scale=sheet.sensor.full_scale)
+            sensor_full_scale=sheet.sensor.full_scale, envelope_use=use)
         checks.append(c)
         if not c.max_abs_error <= c.predicted_bound:
             reasons.append(f"{name}: max|e| = {c.max_abs_error:.3e} rad exceeds its predicted "
@@ -283,6 +320,15 @@ def verify(s: Scenario, samples: int = 0, progress=None, workers: int | None = N
                 all_reasons.append(r)
     worst, reasons = _merge(all_checks, all_reasons, setup.robot.n)
     sim_s = float(run.t[-1]) if len(run.t) else 0.0
-    verdict = Verdict(setup.robot.name, not reasons, tuple(reasons), tuple(worst), s.summary(),
-                      time.perf_counter() - start, samples, sim_s * (1 + samples))
+    status = "fail" if reasons else "pass"
+    if not reasons and not setup.bounds.certified:
+        status = "not-certified"
+        cert = setup.bounds.certificate
+        reasons = list(cert.reasons) if cert is not None and cert.reasons else []
+        reasons += [f"{j.name}: no certified bound (predicted bound {j.predicted_bound:g} rad)"
+                    for j in setup.bounds.joints if not math.isfinite(j.predicted_bound)]
+        reasons = reasons or ["no certificate covers this run"]
+    verdict = Verdict(setup.robot.name, status == "pass", tuple(reasons), tuple(worst),
+                      s.summary(), time.perf_counter() - start, samples, sim_s * (1 + samples),
+                      status)
     return verdict, setup, run

@@ -1,0 +1,582 @@
+"""The certified error envelope: a bound on |e(t)| along the reference, for the loop as it runs.
+
+The ultimate bound of :mod:`bounds` is the paper's continuous-time Lyapunov argument. The loop
+that runs is sampled: every module controller computes its torque at t_k = k T from its own
+readings and holds it for T (zero-order hold). This module bounds |e|, |e_dot| and |e_ddot| of
+that loop at every plant step, as functions of time, from the datasheets alone.
+
+Derivation (joint i; M = I_mi gamma_i; all torques motor side). Eq. (3) holds exactly for the
+plant, ``M qdd + f + c + tau_s / gamma = tau`` with c the coupling of eq. (19)+(23). The
+controller holds ``tau_k = M a_k + m_k / gamma + hat f(qd_k) + u_k + v_k`` (m_k the sensor
+reading, u_k the robust terms, v_k the adaptive terms). With a_k = qdd_d(t_k) - 2 lambda
+e_dot_k - lambda^2 e_k, for t in [t_k, t_k + T)::
+
+    e_ddot(t) = lambda^2 e_k - (2 lambda + kappa_k) r_k + w(t),     r = e_dot + lambda e
+    w(t) = qdd_d(t_k) - qdd_d(t) + (hat f(qd_k) - f(t) - c(t) + (m_k - tau_s(t)) / gamma + v_k) / M
+
+Every robust term is ``-rho w sat(w r_k / eps)``, so ``u_k = -kappa_k M r_k`` with ``0 <=
+kappa_k <= Kbar = sum rho w^2 / (eps M)``: the robust terms act as a time-varying gain in a known
+sector, and are not counted as a disturbance. Integrating the double integrator over s in
+[0, T] gives, with W a bound on |w| over the sample::
+
+    |e(t_k + s)|     <= |1 - lambda s + lambda^2 s^2 / 2| E_k + max_kappa |s - (2 lambda + kappa) s^2 / 2| R_k
+                        + W s^2 / 2
+    |e_dot(t_k + s)| <= |lambda^2 s - lambda| E_k + max_kappa |1 - (2 lambda + kappa) s| R_k + W s
+    |r(t_k + s)|     <= lambda^3 s^2 / 2 E_k
+                        + max_kappa |1 - (lambda + kappa) s - lambda (2 lambda + kappa) s^2 / 2| R_k
+                        + W (s + lambda s^2 / 2)
+
+(each coefficient is affine in kappa, so its largest magnitude is at kappa = 0 or Kbar). This is
+a comparison system with non-negative coefficients: by induction, E_k >= |e_k| and R_k >= |r_k|
+at every sample, and the bounds hold at every plant step in between. It needs no small-T
+assumption; it fails to contract (and then certifies nothing) only when the gains are too high
+for the rate.
+
+The disturbance bound W(t) is time-resolved along the reference:
+
+* friction: |hat f(qd_k) - f(qd(t))| over the datasheet box, for qd_k and qd(t) in the window
+  qd_d(t) +- |e_dot|bound (:func:`mrr_toolkit.friction.window_bounds`); this covers the constant
+  parameter error hat F - mid as well. Where the window holds 0 the joint may reverse or stick:
+  the sign of hat f(qd_k) may differ from that of the true friction, which can then be anything up
+  to the static limit (the pulse P). If moreover |e_ddot| < |qdd_d| throughout that window, the
+  joint's velocity is strictly monotone there: it crosses zero once, never sticks, and the pulse
+  acts within one sample only, whose position is unknown; its worst response is carried as a
+  separate state (the componentwise max over the possible positions). Otherwise the pulse is
+  counted in every sample of the window;
+* adaptive terms: |k int(w r)| <= min(projection bound, k T sum_j |w_j| R_j) (they are counted
+  as a disturbance, with what the envelope lets them have learnt);
+* coupling of the lower joints: I_m (sum |z_mi^T z_j|max |qdd_j| + sum |z_mi^T (z_k x z_j)|max
+  |qd_k qd_j|) with the lower joints' own envelopes (|qdd_j| <= |qdd_d_j| + their e_ddot bound);
+* the torque sensor (variant ``paper``): nonlinearity, ripple, noise (the simulated noise is
+  Gaussian truncated at ``NOISE_SIGMAS``, so this is a bound), half a resolution step; and its
+  timing: the reading is tau_s of ``delay`` + up to one sample before t (the hold, interpolation,
+  and the acceleration before the sample), so ``|m_k - tau_s(t)|`` also holds the oscillation of
+  tau_s along the reference over that window, plus twice the deviation of tau_s from it caused by
+  the tracking errors of every joint (sensitivities of :func:`reference_sensor_profile`);
+  variants ``no-sensor`` and ``pd`` feed no reading back, so tau_s(t) / gamma is disturbance
+  whole (and ``pd`` has no robust or adaptive terms: kappa = 0);
+* the reference's own change within the sample, jerk_max T.
+
+The disturbance at time t needs the state's windows, which need the envelope: the envelope is a
+fixed point. Passes start from zero assumptions, each pass bounds the run assuming the previous
+pass's envelopes times (1 + ``MARGIN``), and the certificate holds once a pass's envelopes lie
+within its assumptions at every sample: then no trajectory can leave them (at a first exit time
+the disturbance bounds still held up to that time, and they give a value strictly inside).
+
+What it still does not cover is stated in the certificate: actuator saturation (checked in the
+run), and the second-order remainder of tau_s's sensitivities (relative size |e|, 1e-4 here).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit
+from scipy.ndimage import maximum_filter1d
+from scipy.signal import fftconvolve
+
+from .friction import parameter_split, window_bounds
+from .sensor_load import SENSITIVITY_MARGIN, reference_sensor_profile
+
+#: Largest variation of a joint's own load inertia within one segment, relative to M + mu.
+SEGMENT_TOLERANCE = 0.1
+#: Inflation of the assumed envelopes over the computed ones in the fixed point.
+MARGIN = 0.05
+#: Passes of the fixed point before giving up.
+MAX_PASSES = 40
+#: An envelope beyond this [rad] certifies nothing (the simulation stops there as diverged).
+DIVERGED = 1.0
+#: The simulated sensor noise is a standard Gaussian truncated at this many sigmas.
+NOISE_SIGMAS = 3.0
+_NL_SLOPE = 1.5 * math.sqrt(3.0)  # max |N(x)| / |x| of the cubic nonlinearity, times nl FS
+
+MODE_NONE, MODE_ONE_PULSE, MODE_PULSES = 0, 1, 2
+
+
+@dataclass(frozen=True)
+class JointLoop:
+    """What the envelope needs of one joint's controller (see the module docstring).
+
+    Attributes:
+        lam [1/s]; M = I_m gamma [kg m^2]; I_m [kg m^2]; gamma [-]; k: friction adaptation gain;
+        F_max (4,): projection bounds of k int(Y r) [N m]; rho_u, eps_u: u_u's bound [N m] and
+        boundary layer [rad/s]; robust_p (4, 2): rho_n, eps_pn of the friction channels;
+        robust_c (C, 3): weight, rho, eps of the coupling channels; adaptive_c (C, 3): weight,
+        projection bound, gain of the coupling adaptive terms; robust, adaptive: whether the
+        variant has them; pairs: (j, |z_mi^T z_j|max); triples: (k, j, |z_mi^T (z_k x z_j)|max).
+    """
+
+    lam: float
+    M: float
+    I_m: float
+    gamma: float
+    k: float
+    F_max: np.ndarray
+    rho_u: float
+    eps_u: float
+    robust_p: np.ndarray
+    robust_c: np.ndarray
+    adaptive_c: np.ndarray
+    robust: bool
+    adaptive: bool
+    pairs: tuple
+    triples: tuple
+
+
+@dataclass(frozen=True)
+class JointEnvelope:
+    """Certified bounds of one joint along the run.
+
+    Attributes:
+        e_plant: (K substeps + 1,) bound on |e| [rad] at every plant step, t = m T / substeps.
+        e: (K,) its max over each sample [rad]; e_dot: (K,) bound on |e_dot| over each sample
+            [rad/s]; e_ddot: (K,) on |e_ddot| [rad/s^2]; r: (K,) on |r| at the samples [rad/s].
+        terms: per disturbance term, its largest value [rad/s^2] (what dominates W).
+    """
+
+    name: str
+    e_plant: np.ndarray
+    e: np.ndarray
+    e_dot: np.ndarray
+    e_ddot: np.ndarray
+    r: np.ndarray
+    terms: dict
+
+    @property
+    def max_error(self) -> float:
+        return float(self.e_plant.max())
+
+    def dominant_term(self) -> str:
+        return max(self.terms, key=self.terms.get)
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """Envelopes of every joint, and whether the fixed point closed (``certified``)."""
+
+    joints: tuple
+    certified: bool
+    passes: int
+    rate: float
+    substeps: int
+    reasons: tuple = field(default=())
+
+    def summary(self, points: int = 400) -> list:
+        """Per joint, the envelope on |e| sampled in time (max over bins) for JSON."""
+        out = []
+        h = 1.0 / (self.rate * self.substeps)
+        for env in self.joints:
+            n = env.e_plant.size
+            bins = max(1, math.ceil(n / points))
+            e = np.pad(env.e_plant, (0, (-n) % bins), mode="edge").reshape(-1, bins).max(axis=1)
+            t = np.arange(e.size) * bins * h
+            out.append({"name": env.name, "t": t.round(6).tolist(), "e": e.tolist(),
+                        "max": env.max_error, "dominant_term": env.dominant_term(),
+                        "terms": env.terms})
+        return out
+
+
+@njit(cache=True)
+def _respond(lam, beta, alpha, S, a, frac, L, T, e0, ed0, hist, m_in, e_out, ed_out, acc_out,
+             r_out):
+    """Signed response over L samples of the sampled loop (module docstring) from the state
+    (e0 [rad], ed0 [rad/s], hist: the error accelerations [rad/s^2] of the last substeps of the
+    a + 2 samples before, oldest first), to a unit acceleration disturbance [rad/s^2] during
+    substep ``m_in`` of the first sample (none if m_in < 0)."""
+    h = T / S
+    off = a + 2
+    accl = np.zeros(L + off + 1)  # accl[off + j]: acceleration in the last substep of sample j-1
+    for j in range(off):
+        accl[j + 1] = hist[j]
+    e, ed = e0, ed0
+    for k in range(L):
+        r_out[k] = ed + lam * e
+        ed_out[k, 0] = ed
+        va = accl[off + k - a]
+        vb = accl[off + k - a - 1]
+        base = beta * (-2.0 * lam * ed - lam * lam * e) + alpha * ((1.0 - frac) * va + frac * vb)
+        acc = 0.0
+        for m in range(S):
+            acc = base + (1.0 if (k == 0 and m == m_in) else 0.0)
+            acc_out[k, m] = acc
+            e += h * ed + 0.5 * h * h * acc
+            ed += h * acc
+            e_out[k, m] = e
+            ed_out[k, m + 1] = ed
+        accl[off + k + 1] = acc
+
+
+def _buffers(L, S):
+    return [np.empty((L, S)), np.empty((L, S + 1)), np.empty((L, S)), np.empty(L)]
+
+
+def _segment_kernels(lam, beta, alpha, S, a, frac, L, T):
+    """Kernels of one segment: (disturbance, initial), each as (e (L, S), e_dot (L, S+1),
+    e_ddot (L, S), r (L,)). The disturbance kernels sum over the sample's substeps |response|
+    to a unit acceleration disturbance held for one substep; the initial ones (a stack over
+    e, e_dot and the a + 2 history accelerations) are |responses| to a unit initial value."""
+    zero = np.zeros(a + 2)
+    dist = [np.zeros((L, S)), np.zeros((L, S + 1)), np.zeros((L, S)), np.zeros(L)]
+    buf = _buffers(L, S)
+    for m_in in range(S):
+        _respond(lam, beta, alpha, S, a, frac, L, T, 0.0, 0.0, zero, m_in, *buf)
+        for o, bb in zip(dist, buf):
+            o += np.abs(bb)
+    init = []
+    for c in range(a + 4):
+        hist = np.zeros(a + 2)
+        if c >= 2:
+            hist[c - 2] = 1.0
+        _respond(lam, beta, alpha, S, a, frac, L, T, 1.0 if c == 0 else 0.0,
+                 1.0 if c == 1 else 0.0, hist, -1, *buf)
+        init.append([np.abs(bb) for bb in buf])
+    init = [np.stack([x[q] for x in init]) for q in range(4)]
+    return dist, init
+
+
+def _segments(mu: np.ndarray, M: float, tol: float, min_len: int) -> list:
+    """Cut the K samples into runs where mu [kg m^2] varies by at most ``tol`` (M + mu),
+    none shorter than ``min_len`` (but the last)."""
+    K = mu.size
+    out = []
+    k0 = 0
+    while k0 < K:
+        lo = hi = mu[k0]
+        k = k0 + 1
+        while k < K:
+            lo, hi = min(lo, mu[k]), max(hi, mu[k])
+            if hi - lo > tol * (M + lo) and k - k0 >= min_len:
+                break
+            k += 1
+        if K - k < min_len:
+            k = K
+        out.append((k0, k))
+        k0 = k
+    return out
+
+
+def _causal(W, g):
+    """y[k] = sum_j g[k - j] W[j] for k < K (a causal convolution, by FFT), non-negative."""
+    K = W.size
+    y = fftconvolve(W, g)[:K]
+    return np.maximum(y, 0.0) * (1.0 + 1e-9) + 1e-300
+
+
+def _window_max(x: np.ndarray, before: int, after: int) -> np.ndarray:
+    """y[k] = max x[k - before .. k + after] (clipped at the ends)."""
+    size = before + after + 1
+    return maximum_filter1d(x, size=size, origin=(before - after) // 2 if size % 2 else
+                            (before - after - 1) // 2, mode="nearest")
+
+
+def _window_min(x: np.ndarray, before: int, after: int) -> np.ndarray:
+    return -_window_max(-x, before, after)
+
+
+def _runs(mask: np.ndarray) -> list:
+    """(start, stop) of every run of True in ``mask``."""
+    d = np.diff(np.r_[0, mask.astype(np.int8), 0])
+    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1)))
+
+
+class EnvelopeProblem:
+    """The reference, sensors and model data of one run, computed once; the envelopes.
+
+    Args:
+        robot: the :class:`mrr_toolkit.model.RobotModel`.
+        references: per joint, a trajectory (``evaluate``, ``qdd_max``, ``jerk_max``).
+        rate [Hz], substeps, duration [s]: as the simulation runs them.
+        variant: ``paper``, ``no-sensor`` or ``pd``.
+        sensors: per joint, a :class:`mrr_toolkit.sensors.SensorModel`.
+        initial_error: per joint (e0 [rad], e_dot0 [rad/s]).
+        payload_change: ``(time [s], pinocchio.Inertia)`` or None.
+    """
+
+    def __init__(self, robot, references, rate: float, substeps: int, duration: float,
+                 variant: str, sensors, initial_error, payload_change=None):
+        self.robot = robot
+        self.n = n = robot.n
+        self.T = T = 1.0 / rate
+        self.rate = float(rate)
+        self.substeps = int(substeps)
+        self.K = K = int(round(duration * rate)) + 1
+        self.variant = variant
+        self.sensors = tuple(sensors)
+        self.initial_error = list(initial_error)
+        t = np.arange(K + 1) * T
+        ev = [r.evaluate(t) for r in references]
+        qd = np.column_stack([x[1] for x in ev])
+        qdd = np.column_stack([x[2] for x in ev])
+        qdd_max = np.array([r.qdd_max for r in references])
+        self.jerk = jerk = np.array([r.jerk_max for r in references])
+        slack = 0.5 * T * qdd_max
+        self.qd_lo = np.minimum(qd[:-1], qd[1:]) - slack
+        self.qd_hi = np.maximum(qd[:-1], qd[1:]) + slack
+        self.qd_abs = np.maximum(np.abs(self.qd_lo), np.abs(self.qd_hi))
+        self.qdd_abs = np.abs(qdd[:-1]) + jerk * T          # max |qdd_d| over the sample
+        self.qdd_min = np.abs(qdd[:-1]) - jerk * T          # min |qdd_d| over the sample
+        self.qdd0 = np.abs(qdd[0])
+        prof = self.profile = reference_sensor_profile(robot, references, t, payload_change)
+        # Readings span ``back`` samples before the sample (delay, interpolation, the
+        # acceleration of the substep before it) and the sample itself.
+        self.delay_steps = [s.spec.delay * rate for s in self.sensors]
+        self.back = [int(math.floor(d)) + 1 for d in self.delay_steps]
+        # The joint's own load, split into segments of nearly constant inertia (S0 per sample,
+        # dS the half-width of its variation there, with a margin for q off the reference).
+        self.segments, self.S0, self.dS = [], np.empty((K, n)), np.empty((K, n))
+        min_len = max(100, int(0.1 * rate))
+        for i in range(n):
+            Sd = prof.S_diag[:K, i]
+            step = float(np.abs(np.diff(prof.S_diag[:, i])).max()) if K > 1 else 0.0
+            segs = _segments(Sd / robot.gear[i], float(robot.M_i[i]), SEGMENT_TOLERANCE,
+                             min_len)
+            for k0, k1 in segs:
+                lo, hi = Sd[k0:k1].min(), Sd[k0:k1].max()
+                self.S0[k0:k1, i] = 0.5 * (lo + hi)
+                self.dS[k0:k1, i] = (0.5 * (hi - lo) * SENSITIVITY_MARGIN + 2.0 * step
+                                     + 1e-12 * abs(hi))
+            self.segments.append(segs)
+        rho = prof.tau_ref - prof.S_diag * qdd        # tau_s less the joint's own load
+        S0x = np.r_[self.S0, self.S0[-1:]]
+        g = prof.tau_ref + (S0x - prof.S_diag) * qdd   # what no reading leaves in the loop
+        self.rho_osc = np.empty((K, n))
+        self.tau_abs_window = np.empty((K, n))
+        self.g_abs = np.empty((K, n))
+        for i in range(n):
+            b = self.back[i]
+            self.rho_osc[:, i] = (_window_max(rho[:, i], b, 1) - _window_min(rho[:, i], b, 1))[:K]
+            self.tau_abs_window[:, i] = _window_max(np.abs(prof.tau_ref[:, i]), b, 1)[:K]
+            self.g_abs[:, i] = _window_max(np.abs(g[:, i]), 0, 1)[:K]
+        self._kernel_cache = {}
+
+    # ------------------------------------------------------------------ one joint, one pass
+    def _loop_constants(self, i: int, loop: JointLoop, k: int) -> tuple:
+        """(beta, alpha, M + mu0) at sample k: the own-load split of the module docstring."""
+        mu0 = self.S0[k, i] / loop.gamma
+        Mt = loop.M + mu0
+        alpha = mu0 / Mt if self.variant == "paper" else 0.0
+        return loop.M / Mt, alpha, Mt
+
+    def _delay(self, i: int) -> tuple[int, float]:
+        d = self.delay_steps[i] if self.variant == "paper" else 0.0
+        return int(math.floor(d)), d - math.floor(d)
+
+    def kernels(self, i: int, loop: JointLoop, seg: int) -> tuple:
+        """(disturbance kernels, initial-state kernels) of joint i's segment ``seg``."""
+        k0, k1 = self.segments[i][seg]
+        beta, alpha, _ = self._loop_constants(i, loop, k0)
+        a, frac = self._delay(i)
+        key = (i, seg, loop.lam, self.variant)
+        if key not in self._kernel_cache:
+            L = k1 - k0
+            dist, init = _segment_kernels(loop.lam, beta, alpha, self.substeps, a, frac, L,
+                                          self.T)
+            if seg == 0:  # exact start: the signed response from (e0, e_dot0)
+                e0, ed0 = self.initial_error[i]
+                buf = _buffers(L, self.substeps)
+                _respond(loop.lam, beta, alpha, self.substeps, a, frac, L, self.T, e0, ed0,
+                         np.zeros(a + 2), -1, *buf)
+                init = [np.abs(x)[None] for x in buf]
+            self._kernel_cache[key] = (dist, init)
+        return self._kernel_cache[key]
+
+    def disturbance(self, i: int, loop: JointLoop, A: dict) -> tuple:
+        """(W (K,), P (K,), Ybar (4, K), terms) of joint i under the assumed envelopes ``A``
+        (``A["e"], A["ed"], A["edd"], A["r"]``: (n, K) each) [rad/s^2]."""
+        T, K = self.T, self.K
+        sheet = self.robot.modules[i]
+        Aed, Aedd, Ar = A["ed"][i], A["edd"][i], A["r"][i]
+        v_lo = self.qd_lo[:, i] - Aed
+        v_hi = self.qd_hi[:, i] + Aed
+        dv = np.minimum(v_hi - v_lo, T * (self.qdd_abs[:, i] + Aedd))
+        F, P, Ybar = window_bounds(sheet.friction, v_lo, v_hi, dv)
+        C = np.zeros(K)
+        for j, th in loop.pairs:
+            C += th * (self.qdd_abs[:, j] + A["edd"][j])
+        for kk, j, th in loop.triples:
+            C += th * (self.qd_abs[:, kk] + A["ed"][kk]) * (self.qd_abs[:, j] + A["ed"][j])
+        C *= loop.I_m
+        prof = self.profile
+        S_other = prof.S[i].copy()
+        S_other[i] = 0.0
+        dev_rho = S_other @ A["edd"] + prof.Bq[i] @ A["e"] + prof.Bv[i] @ A["ed"]
+        qdd_err = self.qdd_abs[:, i] + Aedd
+        S0, dS = self.S0[:, i], self.dS[:, i]
+        Mt = loop.M + S0 / loop.gamma
+        spec = self.sensors[i].spec
+        b = self.back[i]
+        if self.variant == "paper":
+            dev_w = _window_max(dev_rho, b, 0)
+            tau_max = self.tau_abs_window[:, i] + dev_w + (S0 + dS) * _window_max(Aedd, b, 0)
+            fs = spec.full_scale
+            nl = spec.nonlinearity * fs * np.minimum(1.0, _NL_SLOPE * tau_max / fs)
+            ripple = spec.ripple * (tau_max if self.sensors[i].ripple_mode == "reading" else fs)
+            Ds = (nl + ripple + NOISE_SIGMAS * spec.noise + 0.5 * spec.resolution
+                  + self.rho_osc[:, i] + 2.0 * dev_w
+                  + S0 * self.jerk[i] * (b + 1) * T + 2.0 * dS * _window_max(qdd_err, b, 0))
+            # Before the first samples the history holds the plant at rest (qdd = 0).
+            Ds[:b + 1] += S0[:b + 1] * (self.qdd0[i] + self.jerk[i] * (b + 1) * T)
+        else:
+            Ds = self.g_abs[:, i] + dev_rho + dS * qdd_err
+        Ds = Ds / loop.gamma
+        U = np.zeros(K)
+        if loop.robust:
+            U += loop.rho_u * np.minimum(1.0, Ar / loop.eps_u)
+            for nn in range(4):
+                rho_n, eps_n = loop.robust_p[nn]
+                if rho_n > 0 and math.isfinite(eps_n):
+                    U += rho_n * Ybar[nn] * np.minimum(1.0, Ybar[nn] * Ar / eps_n)
+            for w, rho_c, eps_c in loop.robust_c:
+                if math.isfinite(eps_c):
+                    U += rho_c * w * np.minimum(1.0, w * Ar / eps_c)
+        V = np.zeros(K)
+        if loop.adaptive:
+            for nn in range(4):
+                V += Ybar[nn] * np.minimum(loop.F_max[nn], loop.k * T * np.cumsum(Ybar[nn] * Ar))
+            for w, bound, kc in loop.adaptive_c:
+                V += w * np.minimum(bound, kc * T * np.cumsum(w * Ar))
+        ref = loop.M * self.jerk[i] * T
+        W = (F + C + Ds + U + V + ref) / Mt
+        terms = {name: float(np.max(x / Mt)) for name, x in (
+            ("friction", F), ("stiction_pulse", P), ("coupling", C), ("sensor", Ds),
+            ("robust_terms", U), ("adaptive_terms", V), ("reference", ref + 0 * F))}
+        return W, P / Mt, Ybar, terms
+
+    def joint_pass(self, i: int, loop: JointLoop, A: dict) -> JointEnvelope:
+        """Joint i's envelope under the assumed envelopes ``A`` of every joint."""
+        W, P, _, terms = self.disturbance(i, loop, A)
+        K, S = self.K, self.substeps
+        mode = np.zeros(K, np.int8)
+        windows = _runs(P > 0)
+        for a, b in windows:
+            monotone = bool(np.all(A["edd"][i][a:b] < self.qdd_min[a:b, i]))
+            mode[a:b] = MODE_ONE_PULSE if monotone else MODE_PULSES
+        W = W + np.where(mode == MODE_PULSES, P, 0.0)
+        E, Ed, Ea, R = np.empty((K, S)), np.empty((K, S + 1)), np.empty((K, S)), np.empty(K)
+        e0 = abs(self.initial_error[i][0])
+        a_delay, _ = self._delay(i)
+        for seg, (k0, k1) in enumerate(self.segments[i]):
+            dist, init = self.kernels(i, loop, seg)
+            if seg == 0:
+                weights = np.ones(1)
+            else:  # the state at k0, as a box: |e|, |e_dot|, the history accelerations
+                hist = [Ea[k0 + j - a_delay - 2, S - 1] if k0 + j - a_delay - 2 >= 0
+                        else self.qdd_abs[0, i] for j in range(a_delay + 2)]
+                weights = np.array([E[k0 - 1, S - 1], Ed[k0 - 1, S], *hist])
+            hom = [np.tensordot(weights, x, axes=1) for x in init]
+            w_seg = W[k0:k1]
+            E[k0:k1] = hom[0] + np.column_stack([_causal(w_seg, dist[0][:, m])
+                                                 for m in range(S)])
+            Ed[k0:k1] = hom[1] + np.column_stack([_causal(w_seg, dist[1][:, m])
+                                                  for m in range(S + 1)])
+            Ea[k0:k1] = hom[2] + np.column_stack([_causal(w_seg, dist[2][:, m])
+                                                  for m in range(S)])
+            R[k0:k1] = hom[3] + _causal(w_seg, dist[3])
+            for a, b in windows:  # one pulse per window, anywhere in it: the worst position
+                lo, hi = max(a, k0), min(b, k1)
+                if lo >= hi or mode[a] != MODE_ONE_PULSE:
+                    continue
+                pulse = [np.zeros_like(x[k0:k1]) for x in (E, Ed, Ea, R)]
+                for j in range(lo, hi):
+                    L = k1 - j
+                    for q, x in enumerate(pulse):
+                        np.maximum(x[j - k0:], P[j] * dist[q][:L], out=x[j - k0:])
+                for x, pu in zip((E, Ed, Ea, R), pulse):
+                    x[k0:k1] += pu
+        e_plant = np.r_[e0, E.ravel()]
+        e_start = np.r_[e0, E[:-1, -1]]
+        name = self.robot.joint_names[i]
+        return JointEnvelope(name, e_plant, np.maximum(E.max(axis=1), e_start),
+                             Ed.max(axis=1), Ea.max(axis=1), R, terms)
+
+    # ------------------------------------------------------------------ fixed points
+    def zero_assumptions(self) -> dict:
+        return {key: np.zeros((self.n, self.K)) for key in ("e", "ed", "edd", "r")}
+
+    @staticmethod
+    def _within(env: JointEnvelope, A: dict, i: int) -> bool:
+        return bool(np.all(env.e <= A["e"][i]) and np.all(env.e_dot <= A["ed"][i])
+                    and np.all(env.e_ddot <= A["edd"][i]) and np.all(env.r <= A["r"][i]))
+
+    @staticmethod
+    def _assume(env: JointEnvelope, A: dict, i: int) -> None:
+        for key, val in (("e", env.e), ("ed", env.e_dot), ("edd", env.e_ddot), ("r", env.r)):
+            A[key][i] = np.maximum(A[key][i], (1.0 + MARGIN) * val)
+
+    def settle_joint(self, i: int, loop: JointLoop, A: dict) -> tuple[JointEnvelope, bool]:
+        """Joint i's own fixed point with the other joints' assumptions held: (envelope,
+        closed). ``A`` is updated in place with joint i's inflated envelope."""
+        env = None
+        for _ in range(MAX_PASSES):
+            with np.errstate(over="ignore", invalid="ignore"):
+                env = self.joint_pass(i, loop, A)
+            if not (np.isfinite(env.e_plant).all() and np.isfinite(env.e_ddot).all()
+                    and env.e_plant.max() <= DIVERGED):
+                return env, False
+            if self._within(env, A, i):
+                return env, True
+            self._assume(env, A, i)
+        return env, False
+
+    def certify(self, loops) -> Certificate:
+        """The envelopes of every joint, iterated to a common fixed point (see the module
+        docstring); ``loops`` per joint, base to tip."""
+        A = self.zero_assumptions()
+        envs = [None] * self.n
+        for p in range(1, MAX_PASSES + 1):
+            for i, loop in enumerate(loops):
+                env, closed = self.settle_joint(i, loop, A)
+                envs[i] = env
+                if not closed:
+                    return Certificate(tuple(envs[:i + 1]), False, p, self.rate,
+                                       self.substeps, (self._why_open(i, loop, env),))
+            # The sensor terms couple every joint to every other: check the set together.
+            together = True
+            for i, loop in enumerate(loops):
+                with np.errstate(over="ignore", invalid="ignore"):
+                    envs[i] = self.joint_pass(i, loop, A)
+                together &= self._within(envs[i], A, i)
+            if together:
+                return Certificate(tuple(envs), True, p, self.rate, self.substeps, ())
+        return Certificate(tuple(envs), False, MAX_PASSES, self.rate, self.substeps,
+                           ("the envelopes of the joints do not settle together",))
+
+    def _why_open(self, i: int, loop: JointLoop, env: JointEnvelope) -> str:
+        """One sentence on why joint i's envelope does not close."""
+        name = self.robot.joint_names[i]
+        term = env.dominant_term() if env is not None else "?"
+        return (f"{name}: no certificate: the envelope's fixed point does not close at "
+                f"{self.rate:g} Hz with lambda = {loop.lam:g} 1/s (largest disturbance: {term}; "
+                "the robust, adaptive and sensor terms grow with the error faster than the "
+                "loop rejects them)")
+
+
+def joint_loop(robot, i: int, jb, variant: str, names_index: dict) -> JointLoop:
+    """The :class:`JointLoop` of joint i from its :class:`mrr_toolkit.bounds.JointBounds`."""
+    g = jb.gains
+    _, _, F_max = parameter_split(robot.modules[i].friction)
+    robust_p = np.zeros((4, 2))
+    robust_p[:, 1] = np.inf
+    rho_u, rows_r, rows_a = 0.0, [], []
+    for ch in jb.channels:
+        if ch.group == "u":
+            rho_u = ch.rho
+        elif ch.group == "p":
+            robust_p[ch.slot] = (ch.rho, g.eps_p[ch.slot])
+        else:
+            eps = (g.eps_D if ch.group == "D" else g.eps_V)[ch.slot]
+            rows_r.append([ch.weight, ch.rho, eps])
+            rows_a.append([ch.weight, ch.rho, g.k2 if ch.group == "D" else g.k3])
+    pairs = tuple((names_index[t.lower[0]], max(abs(t.certified[0]), abs(t.certified[1])))
+                  for t in jb.pairs)
+    triples = tuple((names_index[t.lower[0]], names_index[t.lower[1]],
+                     max(abs(t.certified[0]), abs(t.certified[1]))) for t in jb.triples)
+    return JointLoop(lam=g.lam, M=float(robot.M_i[i]), I_m=float(robot.I_m[i]),
+                     gamma=float(robot.gear[i]), k=g.k, F_max=np.asarray(F_max, float),
+                     rho_u=rho_u, eps_u=g.eps, robust_p=robust_p,
+                     robust_c=np.array(rows_r, float).reshape(-1, 3),
+                     adaptive_c=np.array(rows_a, float).reshape(-1, 3),
+                     robust=variant != "pd", adaptive=variant != "pd", pairs=pairs,
+                     triples=triples)
