@@ -28,8 +28,8 @@ def bounds_command(arg: str | None, catalog: str | None, preset: str | None,
     from .resources import resolve_config  # noqa: PLC0415
 
     if rate is not None and not (math.isfinite(rate) and RATE_MIN <= rate <= RATE_MAX):
-        raise ConfigError(None, "--rate", rate, f"the control rate must be a number from "
-                                                f"{RATE_MIN:g} to {RATE_MAX:g} Hz")
+        raise ConfigError(None, "--rate", rate, f"the control rate must be a number > 0 Hz, "
+                                                f"from {RATE_MIN:g} to {RATE_MAX:g} Hz")
     if target_error is not None and not (math.isfinite(target_error)
                                          and 0 < target_error <= TARGET_ERROR_MAX):
         raise ConfigError(None, "--target-error", target_error,

@@ -167,7 +167,9 @@ def parse_scenario(config: RobotConfig, overrides: Mapping | None = None) -> Sce
     f = Fields(data, config.source, "scenario", origin)
     n = len(config.joint_modules)
     duration = f.number("duration", 18.0, low=0, low_open=True, high=DURATION_MAX, unit="s")
-    rate = f.number("rate", 1000.0, low=RATE_MIN, high=RATE_MAX, unit="Hz")
+    rate = f.number("rate", 1000.0, low=0, low_open=True, high=RATE_MAX, unit="Hz")
+    if rate < RATE_MIN:
+        f.fail("rate", rate, f"must be >= {RATE_MIN:g} Hz (a control rate)")
     steps = duration * rate
     limit = current().max_steps
     if steps > limit:

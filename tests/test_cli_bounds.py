@@ -62,7 +62,7 @@ def test_unreachable_target_accuracy(tmp_path):
 
 
 def test_zero_sample_rate(tmp_path):
-    _one_line_error(run_script(["bounds", "--rate", "0"]), "--rate", "from 1 to 1e+06 Hz")
+    _one_line_error(run_script(["bounds", "--rate", "0"]), "--rate", "> 0")
 
 
 def test_auto_without_target():
