@@ -31,17 +31,20 @@ changes no bound below it.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
 from .catalog import FRICTION_NAMES, SensorSpec
 from .coupling import chain_constants, coupling_terms, pair_indices, triple_indices
-from .envelope import Certificate, EnvelopeProblem, joint_loop
+from .envelope import MARGIN, Certificate, EnvelopeProblem, joint_loop
 from .errors import ConfigError, InfeasibleError
 from .friction import linearisation_remainder_bound, parameter_split, regressor_bounds
-from .gains import PAPER_GAINS, Channel, Gains, auto_gains, epsilon_of, robust_gain
+from .gains import PAPER_GAINS, Channel, Gains, auto_gains, epsilon_of, gains_at_lambda
+from .gains import robust_gain
 from .gains import lambda_ceiling, loop_gain_ceiling
 from .intervals import certified_ranges
 from .model import RobotModel
@@ -157,7 +160,7 @@ class BoundsReport:
                 "certificate": None if cert is None else {
                     "certified": cert.certified, "passes": cert.passes,
                     "substeps": cert.substeps, "reasons": list(cert.reasons),
-                    "envelope": cert.summary([j.name for j in self.joints])},
+                    "envelope": cert.summary()},
                 "joints": [j.as_dict() for j in self.joints],
                 "sensor_load": [s.as_dict() for s in self.sensor_load]}
 
@@ -278,7 +281,7 @@ def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
     """
     if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0):
         raise ConfigError(None, "rate", rate, "the control rate must be > 0 Hz")
-    if preset not in ("paper", "auto"):
+    if preset not in ("paper", "auto", "auto-ceiling"):
         raise ConfigError(None, "preset", preset, "expected 'paper' or 'auto'")
     if preset == "auto":
         if target_error is None or not (math.isfinite(target_error) and target_error > 0):
@@ -291,6 +294,11 @@ def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
         initial_error = [(0.0, 0.0)] * n
     p1 = p1 if p1 is not None else property1(robot)
     names = robot.joint_names
+    problem = assumed = uncertified = None
+    if duration is not None:
+        problem = _problem(robot, reference, rate, substeps, duration, variant, sensors,
+                           sensor_models, initial_error, payload_change)
+        assumed = problem.zero_assumptions()
     vel = np.zeros(n)
     acc = np.zeros(n)
     joints = []
@@ -334,7 +342,28 @@ def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
         ref = reference[i]
         if preset == "paper":
             gains = PAPER_GAINS
-        else:
+        elif preset == "auto-ceiling":
+            lam_c = lambda_ceiling(rate)
+            chs, _ = channels_for(ref.qd_max + 2 * lam_c * abs(e0) + abs(ed0))
+            gains = gains_at_lambda(chs, M, lam_c, rate)
+        elif problem is not None and uncertified is None:
+            lam_guess = lambda_ceiling(rate)
+            r_guess = max(abs(ed0 + lam_guess * e0), lam_guess * target_error)
+            chs, _ = channels_for(ref.qd_max + 2 * r_guess + lam_guess * abs(e0))
+            gains = _design_on_envelope(problem, robot, i, chs, pairs, triples, M, rate,
+                                        target_error, variant, assumed)
+            if gains is None:
+                reach = _reach(robot, reference, rate, variant, sensors, sensor_models,
+                               initial_error, payload_change, p1, problem)
+                if math.isfinite(reach):
+                    raise _unreachable(names[i], rate, target_error, reach)
+                # No lambda gives a certificate: the controller is designed as before (the
+                # ultimate bound), and the report says that no certificate covers it.
+                uncertified = (f"{names[i]}: no certificate: no lambda up to "
+                               f"{lambda_ceiling(rate):g} 1/s closes the envelope's fixed "
+                               f"point at {rate:g} Hz; the gains are designed for the "
+                               "continuous-time ultimate bound")
+        if preset == "auto" and (problem is None or uncertified is not None):
             def design(target, ref=ref, e0=e0, ed0=ed0, M=M, d=d, channels_for=channels_for):
                 lam_guess = lambda_ceiling(rate)
                 r_guess = max(abs(ed0 + lam_guess * e0), lam_guess * target)
@@ -398,36 +427,122 @@ def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
     holds = bool(np.all(np.abs(np.r_[p1.actual[0].ravel(), p1.actual[1].ravel()]) <= 1 + 1e-12))
     load = () if duration is None else reference_sensor_load(robot, reference, duration)
     cert = None
-    if duration is not None:
-        cert, joints = _certify(robot, joints, reference, rate, substeps, duration, variant,
-                                sensors, sensor_models, initial_error, payload_change)
+    if problem is not None and uncertified is not None:
+        cert = Certificate((), False, 0, float(rate), substeps, (uncertified,))
+        joints = [dataclasses.replace(jb, predicted_bound=math.inf,
+                                      ultimate_bound=jb.predicted_bound,
+                                      notes=jb.notes + (uncertified,)) for jb in joints]
+    elif problem is not None:
+        cert, joints = _certify(problem, robot, joints, variant)
         if preset == "auto" and cert.certified:
             worst = max(range(n), key=lambda i: joints[i].predicted_bound)
             if joints[worst].predicted_bound > target_error:
-                env = cert.joints[worst]
-                reach = max(j.predicted_bound for j in joints)
-                raise InfeasibleError(
-                    names[worst], env.dominant_term(),
-                    f"its certified envelope reaches {joints[worst].predicted_bound:.3g} rad, "
-                    f"above the target {target_error:g} rad (largest disturbance: "
-                    f"{env.dominant_term()}); the smallest target this robot is certified for "
-                    f"with these gains is {reach:.2g} rad")
+                # Designed joint by joint, the sensors of the joints above can add a little.
+                reach = _reach(robot, reference, rate, variant, sensors, sensor_models,
+                               initial_error, payload_change, p1, problem)
+                raise _unreachable(names[worst], rate, target_error, reach)
     return BoundsReport(robot.name, tuple(joints), preset, target_error, float(rate), holds,
                         load, cert, variant)
 
 
-def _certify(robot, joints, reference, rate, substeps, duration, variant, sensors,
-             sensor_models, initial_error, payload_change):
-    """The envelope certificate, and the joints' bounds replaced by the envelope's."""
-    import dataclasses  # noqa: PLC0415
-
+def _problem(robot, reference, rate, substeps, duration, variant, sensors, sensor_models,
+             initial_error, payload_change) -> EnvelopeProblem:
     from .sensors import SensorModel  # noqa: PLC0415
 
     if sensor_models is None:
         specs = sensors if sensors is not None else [m.sensor for m in robot.modules]
         sensor_models = [SensorModel(s) for s in specs]
-    problem = EnvelopeProblem(robot, reference, rate, substeps, duration, variant,
-                              sensor_models, initial_error, payload_change)
+    return EnvelopeProblem(robot, reference, rate, substeps, duration, variant, sensor_models,
+                           initial_error, payload_change)
+
+
+#: Candidate lambdas of the envelope design, as fractions of the rate's ceiling.
+_LAMBDA_FRACTIONS = np.geomspace(0.02, 1.0, 18)
+
+
+def _design_on_envelope(problem, robot, i, channels, pairs, triples, M, rate, target, variant,
+                        assumed):
+    """The least lambda (and its robust terms, :func:`gains_at_lambda`) whose certified
+    envelope keeps joint i within ``target`` [rad], given the joints below; None if none
+    does. ``assumed`` receives the joint's envelope."""
+    index = {name: k for k, name in enumerate(robot.joint_names)}
+    view = _JointView(None, channels, pairs, triples)
+    tried: dict = {}
+
+    def attempt(idx: int):
+        if idx not in tried:
+            lam = float(_LAMBDA_FRACTIONS[idx] * lambda_ceiling(rate))
+            gains = gains_at_lambda(channels, M, lam, rate)
+            loop = joint_loop(robot, i, view._replace(gains=gains), variant, index)
+            trial = {key: val.copy() for key, val in assumed.items()}
+            env, closed = problem.settle_joint(i, loop, trial)
+            ok = closed and env.max_error <= target * (1.0 - 2 * MARGIN)
+            tried[idx] = (ok, gains, trial)
+        return tried[idx]
+
+    # The envelope shrinks as lambda grows: bisect for the least lambda that meets the target.
+    top = len(_LAMBDA_FRACTIONS) - 1
+    if not attempt(top)[0]:
+        return None
+    lo, hi = -1, top
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if attempt(mid)[0]:
+            hi = mid
+        else:
+            lo = mid
+    _, gains, trial = tried[hi]
+    for key in assumed:
+        assumed[key][i] = trial[key][i]
+    return gains
+
+
+class _JointView(NamedTuple):
+    """What :func:`mrr_toolkit.envelope.joint_loop` reads of a joint's bounds."""
+
+    gains: Gains | None
+    channels: list
+    pairs: tuple
+    triples: tuple
+
+
+def _reach(robot, reference, rate, variant, sensors, sensor_models, initial_error,
+           payload_change, p1, problem) -> float:
+    """The largest certified envelope [rad] of the robot with every joint at the lambda
+    ceiling (inf when that has no certificate): the smallest target it can be designed for."""
+    try:
+        best = derive_bounds(robot, reference, "auto-ceiling", None, rate, initial_error, p1,
+                             sensors, (problem.K - 1) / rate, problem.substeps, variant,
+                             sensor_models, payload_change)
+    except InfeasibleError:
+        return math.inf
+    return max(j.predicted_bound for j in best.joints) if best.certified else math.inf
+
+
+def _unreachable(joint: str, rate: float, target: float, reach: float) -> InfeasibleError:
+    """The error for a target that no lambda up to the ceiling certifies."""
+    if math.isfinite(reach):
+        hint = (f"the smallest target the whole robot is certified for at {rate:g} Hz is "
+                f"{_round_up(reach):.2g} rad (every joint at lambda = {lambda_ceiling(rate):g} "
+                "1/s): ask for that or more, raise the control rate, or use modules with "
+                "narrower friction ranges")
+    else:
+        hint = (f"no certificate covers this robot at {rate:g} Hz even at lambda = "
+                f"{lambda_ceiling(rate):g} 1/s")
+    return InfeasibleError(joint, "envelope", f"no lambda up to the ceiling keeps its certified "
+                                              f"envelope within {target:g} rad; {hint}")
+
+
+def _round_up(v: float) -> float:
+    """Two significant figures, rounded up (so that the value quoted is reachable)."""
+    if not math.isfinite(v) or v <= 0:
+        return v
+    step = 10.0 ** (math.floor(math.log10(v)) - 1)
+    return float(f"{math.ceil(v / step - 1e-9) * step:.2g}")
+
+
+def _certify(problem, robot, joints, variant):
+    """The envelope certificate, and the joints' bounds replaced by the envelope's."""
     index = {name: i for i, name in enumerate(robot.joint_names)}
     loops = [joint_loop(robot, i, jb, variant, index) for i, jb in enumerate(joints)]
     cert = problem.certify(loops)

@@ -75,7 +75,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 from scipy.ndimage import maximum_filter1d
-from scipy.signal import fftconvolve
+from scipy.signal import oaconvolve
 
 from .friction import parameter_split, window_bounds
 from .sensor_load import SENSITIVITY_MARGIN, reference_sensor_profile
@@ -132,7 +132,9 @@ class JointEnvelope:
     Attributes:
         e_plant: (K substeps + 1,) bound on |e| [rad] at every plant step, t = m T / substeps.
         e: (K,) its max over each sample [rad]; e_dot: (K,) bound on |e_dot| over each sample
-            [rad/s]; e_ddot: (K,) on |e_ddot| [rad/s^2]; r: (K,) on |r| at the samples [rad/s].
+            [rad/s]; e_ddot: (K,) on |e_ddot| [rad/s^2]; r: (K,) on |r| at the samples [rad/s];
+        de_ddot: (K,) on the change of e_ddot from the last plant step of the sample before to
+            any plant step of this one [rad/s^2] (what the other joints' sensors read late).
         terms: per disturbance term, its largest value [rad/s^2] (what dominates W).
     """
 
@@ -142,6 +144,7 @@ class JointEnvelope:
     e_dot: np.ndarray
     e_ddot: np.ndarray
     r: np.ndarray
+    de_ddot: np.ndarray
     terms: dict
 
     @property
@@ -180,11 +183,13 @@ class Certificate:
 
 @njit(cache=True)
 def _respond(lam, beta, alpha, S, a, frac, L, T, e0, ed0, hist, m_in, e_out, ed_out, acc_out,
-             r_out):
+             r_out, dacc_out):
     """Signed response over L samples of the sampled loop (module docstring) from the state
     (e0 [rad], ed0 [rad/s], hist: the error accelerations [rad/s^2] of the last substeps of the
     a + 2 samples before, oldest first), to a unit acceleration disturbance [rad/s^2] during
-    substep ``m_in`` of the first sample (none if m_in < 0)."""
+    substep ``m_in`` of the first sample (none if m_in < 0). ``dacc_out`` (L, S): each
+    substep's acceleration less that of the last substep of the sample before (what a sensor
+    reading taken just before the sample misses)."""
     h = T / S
     off = a + 2
     accl = np.zeros(L + off + 1)  # accl[off + j]: acceleration in the last substep of sample j-1
@@ -197,10 +202,12 @@ def _respond(lam, beta, alpha, S, a, frac, L, T, e0, ed0, hist, m_in, e_out, ed_
         va = accl[off + k - a]
         vb = accl[off + k - a - 1]
         base = beta * (-2.0 * lam * ed - lam * lam * e) + alpha * ((1.0 - frac) * va + frac * vb)
+        prev = accl[off + k]
         acc = 0.0
         for m in range(S):
             acc = base + (1.0 if (k == 0 and m == m_in) else 0.0)
             acc_out[k, m] = acc
+            dacc_out[k, m] = acc - prev
             e += h * ed + 0.5 * h * h * acc
             ed += h * acc
             e_out[k, m] = e
@@ -209,30 +216,34 @@ def _respond(lam, beta, alpha, S, a, frac, L, T, e0, ed0, hist, m_in, e_out, ed_
 
 
 def _buffers(L, S):
-    return [np.empty((L, S)), np.empty((L, S + 1)), np.empty((L, S)), np.empty(L)]
+    return [np.empty((L, S)), np.empty((L, S + 1)), np.empty((L, S)), np.empty(L),
+            np.empty((L, S))]
 
 
-def _segment_kernels(lam, beta, alpha, S, a, frac, L, T):
+def _segment_kernels(lam, beta, alpha, S, a, frac, L, T, with_init=True):
     """Kernels of one segment: (disturbance, initial), each as (e (L, S), e_dot (L, S+1),
-    e_ddot (L, S), r (L,)). The disturbance kernels sum over the sample's substeps |response|
+    e_ddot (L, S), r (L,), the e_ddot change since the sample before (L, S)). The disturbance kernels sum over the sample's substeps |response|
     to a unit acceleration disturbance held for one substep; the initial ones (a stack over
     e, e_dot and the a + 2 history accelerations) are |responses| to a unit initial value."""
     zero = np.zeros(a + 2)
-    dist = [np.zeros((L, S)), np.zeros((L, S + 1)), np.zeros((L, S)), np.zeros(L)]
+    dist = [np.zeros((L, S)), np.zeros((L, S + 1)), np.zeros((L, S)), np.zeros(L),
+            np.zeros((L, S))]
     buf = _buffers(L, S)
     for m_in in range(S):
         _respond(lam, beta, alpha, S, a, frac, L, T, 0.0, 0.0, zero, m_in, *buf)
         for o, bb in zip(dist, buf):
             o += np.abs(bb)
     init = []
-    for c in range(a + 4):
+    for c in range(a + 4 if with_init else 0):
         hist = np.zeros(a + 2)
         if c >= 2:
             hist[c - 2] = 1.0
         _respond(lam, beta, alpha, S, a, frac, L, T, 1.0 if c == 0 else 0.0,
                  1.0 if c == 1 else 0.0, hist, -1, *buf)
         init.append([np.abs(bb) for bb in buf])
-    init = [np.stack([x[q] for x in init]) for q in range(4)]
+    init = [np.stack([x[q] for x in init]) for q in range(5)] if with_init else None
+    dist = [[_truncate(d[:, m]) for m in range(d.shape[1])] if d.ndim == 2 else _truncate(d)
+            for d in dist]
     return dist, init
 
 
@@ -257,11 +268,30 @@ def _segments(mu: np.ndarray, M: float, tol: float, min_len: int) -> list:
     return out
 
 
+def _truncate(g: np.ndarray, rel: float = 1e-12) -> tuple[np.ndarray, float]:
+    """(head, tail): the kernel g >= 0 cut where what follows sums to at most ``rel`` of it,
+    and that sum (added to the convolution times max W, so the cut stays an upper bound)."""
+    tail = np.cumsum(g[::-1])[::-1]
+    total = tail[0] if g.size else 0.0
+    cut = int(np.searchsorted(-tail, -rel * total)) if total > 0 else 1
+    cut = max(1, min(cut, g.size))
+    return g[:cut].copy(), float(tail[cut]) if cut < g.size else 0.0
+
+
+def _stack_heads(kernels) -> np.ndarray:
+    """(L, m) the truncated kernels side by side, each padded with its own tail sum (which
+    bounds every value it dropped)."""
+    L = max(h.size for h, _ in kernels)
+    return np.column_stack([np.r_[h, np.full(L - h.size, t)] for h, t in kernels])
+
+
 def _causal(W, g):
-    """y[k] = sum_j g[k - j] W[j] for k < K (a causal convolution, by FFT), non-negative."""
+    """y[k] >= sum_j g[k - j] W[j] for k < K: a causal convolution with the truncated kernel
+    ``g = (head, tail)`` (overlap-add FFT), its cut tail counted at max W."""
+    head, tail = g
     K = W.size
-    y = fftconvolve(W, g)[:K]
-    return np.maximum(y, 0.0) * (1.0 + 1e-9) + 1e-300
+    y = oaconvolve(W, head)[:K] if head.size > 1 else W * head[0]
+    return np.maximum(y, 0.0) * (1.0 + 1e-9) + tail * float(W.max(initial=0.0)) + 1e-300
 
 
 def _window_max(x: np.ndarray, before: int, after: int) -> np.ndarray:
@@ -372,7 +402,7 @@ class EnvelopeProblem:
         if key not in self._kernel_cache:
             L = k1 - k0
             dist, init = _segment_kernels(loop.lam, beta, alpha, self.substeps, a, frac, L,
-                                          self.T)
+                                          self.T, with_init=seg > 0)
             if seg == 0:  # exact start: the signed response from (e0, e_dot0)
                 e0, ed0 = self.initial_error[i]
                 buf = _buffers(L, self.substeps)
@@ -409,17 +439,33 @@ class EnvelopeProblem:
         b = self.back[i]
         if self.variant == "paper":
             dev_w = _window_max(dev_rho, b, 0)
+            # What the late reading misses of the other joints' accelerations and of e, e_dot:
+            # their change over the reading window (b samples), not twice their size.
+            a_d, _ = self._delay(i)
+            d_other = np.zeros(K)
+            for j in range(self.n):
+                if j != i and prof.S[i, j] > 0:
+                    change = np.minimum((a_d + 1) * _window_max(A["dedd"][j], b, 0),
+                                        2.0 * _window_max(A["edd"][j], b, 0))
+                    d_other += prof.S[i, j] * change
+            timing = (d_other + (b + 1) * T * (prof.Bq[i] @ A["ed"] + prof.Bv[i] @ A["edd"]))
             tau_max = self.tau_abs_window[:, i] + dev_w + (S0 + dS) * _window_max(Aedd, b, 0)
             fs = spec.full_scale
             nl = spec.nonlinearity * fs * np.minimum(1.0, _NL_SLOPE * tau_max / fs)
             ripple = spec.ripple * (tau_max if self.sensors[i].ripple_mode == "reading" else fs)
-            Ds = (nl + ripple + NOISE_SIGMAS * spec.noise + 0.5 * spec.resolution
-                  + self.rho_osc[:, i] + 2.0 * dev_w
-                  + S0 * self.jerk[i] * (b + 1) * T + 2.0 * dS * _window_max(qdd_err, b, 0))
+            parts = {
+                "sensor_error": nl + ripple + NOISE_SIGMAS * spec.noise + 0.5 * spec.resolution,
+                "sensor_reference_lag": self.rho_osc[:, i] + S0 * self.jerk[i] * (b + 1) * T,
+                "sensor_others_lag": timing,
+                "sensor_own_load_variation": 2.0 * dS * _window_max(qdd_err, b, 0)}
             # Before the first samples the history holds the plant at rest (qdd = 0).
-            Ds[:b + 1] += S0[:b + 1] * (self.qdd0[i] + self.jerk[i] * (b + 1) * T)
+            start = np.zeros(K)
+            start[:b + 1] = S0[:b + 1] * (self.qdd0[i] + self.jerk[i] * (b + 1) * T)
+            parts["sensor_start"] = start
+            Ds = sum(parts.values())
         else:
-            Ds = self.g_abs[:, i] + dev_rho + dS * qdd_err
+            parts = {"sensor_absent": self.g_abs[:, i] + dev_rho + dS * qdd_err}
+            Ds = parts["sensor_absent"]
         Ds = Ds / loop.gamma
         U = np.zeros(K)
         if loop.robust:
@@ -442,6 +488,7 @@ class EnvelopeProblem:
         terms = {name: float(np.max(x / Mt)) for name, x in (
             ("friction", F), ("stiction_pulse", P), ("coupling", C), ("sensor", Ds),
             ("robust_terms", U), ("adaptive_terms", V), ("reference", ref + 0 * F))}
+        terms.update({name: float(np.max(x / (loop.gamma * Mt))) for name, x in parts.items()})
         return W, P / Mt, Ybar, terms
 
     def joint_pass(self, i: int, loop: JointLoop, A: dict) -> JointEnvelope:
@@ -455,6 +502,7 @@ class EnvelopeProblem:
             mode[a:b] = MODE_ONE_PULSE if monotone else MODE_PULSES
         W = W + np.where(mode == MODE_PULSES, P, 0.0)
         E, Ed, Ea, R = np.empty((K, S)), np.empty((K, S + 1)), np.empty((K, S)), np.empty(K)
+        Dd = np.empty((K, S))
         e0 = abs(self.initial_error[i][0])
         a_delay, _ = self._delay(i)
         for seg, (k0, k1) in enumerate(self.segments[i]):
@@ -467,42 +515,49 @@ class EnvelopeProblem:
                 weights = np.array([E[k0 - 1, S - 1], Ed[k0 - 1, S], *hist])
             hom = [np.tensordot(weights, x, axes=1) for x in init]
             w_seg = W[k0:k1]
-            E[k0:k1] = hom[0] + np.column_stack([_causal(w_seg, dist[0][:, m])
-                                                 for m in range(S)])
-            Ed[k0:k1] = hom[1] + np.column_stack([_causal(w_seg, dist[1][:, m])
-                                                  for m in range(S + 1)])
-            Ea[k0:k1] = hom[2] + np.column_stack([_causal(w_seg, dist[2][:, m])
-                                                  for m in range(S)])
+            E[k0:k1] = hom[0] + np.column_stack([_causal(w_seg, g) for g in dist[0]])
+            Ed[k0:k1] = hom[1] + np.column_stack([_causal(w_seg, g) for g in dist[1]])
+            Ea[k0:k1] = hom[2] + np.column_stack([_causal(w_seg, g) for g in dist[2]])
             R[k0:k1] = hom[3] + _causal(w_seg, dist[3])
+            Dd[k0:k1] = hom[4] + np.column_stack([_causal(w_seg, g) for g in dist[4]])
             for a, b in windows:  # one pulse per window, anywhere in it: the worst position
                 lo, hi = max(a, k0), min(b, k1)
                 if lo >= hi or mode[a] != MODE_ONE_PULSE:
                     continue
-                pulse = [np.zeros_like(x[k0:k1]) for x in (E, Ed, Ea, R)]
+                outs = (E, Ed, Ea, R, Dd)
+                pulse = [np.zeros_like(x[k0:k1]) for x in outs]
+                heads = [_stack_heads(dist[q]) if q != 3 else dist[3][0] for q in range(5)]
+                tails = [max(g[1] for g in dist[q]) if q != 3 else dist[3][1] for q in range(5)]
                 for j in range(lo, hi):
-                    L = k1 - j
                     for q, x in enumerate(pulse):
-                        np.maximum(x[j - k0:], P[j] * dist[q][:L], out=x[j - k0:])
-                for x, pu in zip((E, Ed, Ea, R), pulse):
+                        L = min(k1 - j, heads[q].shape[0])
+                        seg_x = x[j - k0:j - k0 + L]
+                        np.maximum(seg_x, P[j] * heads[q][:L], out=seg_x)
+                        x[j - k0 + L:] = np.maximum(x[j - k0 + L:], P[j] * tails[q])
+                for x, pu in zip(outs, pulse):
                     x[k0:k1] += pu
         e_plant = np.r_[e0, E.ravel()]
         e_start = np.r_[e0, E[:-1, -1]]
         name = self.robot.joint_names[i]
         return JointEnvelope(name, e_plant, np.maximum(E.max(axis=1), e_start),
-                             Ed.max(axis=1), Ea.max(axis=1), R, terms)
+                             Ed.max(axis=1), Ea.max(axis=1), R, Dd.max(axis=1), terms)
 
     # ------------------------------------------------------------------ fixed points
     def zero_assumptions(self) -> dict:
-        return {key: np.zeros((self.n, self.K)) for key in ("e", "ed", "edd", "r")}
+        return {key: np.zeros((self.n, self.K)) for key in ("e", "ed", "edd", "r", "dedd")}
 
     @staticmethod
     def _within(env: JointEnvelope, A: dict, i: int) -> bool:
-        return bool(np.all(env.e <= A["e"][i]) and np.all(env.e_dot <= A["ed"][i])
-                    and np.all(env.e_ddot <= A["edd"][i]) and np.all(env.r <= A["r"][i]))
+        return all(np.all(val <= A[key][i]) for key, val in EnvelopeProblem._fields(env))
+
+    @staticmethod
+    def _fields(env: JointEnvelope):
+        return (("e", env.e), ("ed", env.e_dot), ("edd", env.e_ddot), ("r", env.r),
+                ("dedd", env.de_ddot))
 
     @staticmethod
     def _assume(env: JointEnvelope, A: dict, i: int) -> None:
-        for key, val in (("e", env.e), ("ed", env.e_dot), ("edd", env.e_ddot), ("r", env.r)):
+        for key, val in EnvelopeProblem._fields(env):
             A[key][i] = np.maximum(A[key][i], (1.0 + MARGIN) * val)
 
     def settle_joint(self, i: int, loop: JointLoop, A: dict) -> tuple[JointEnvelope, bool]:

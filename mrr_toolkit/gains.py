@@ -142,3 +142,35 @@ def auto_gains(channels, M: float, d: float, target_e: float, rate: float, n_lam
             eps[group][slot] = math.inf
     return replace(PAPER_GAINS, lam=float(lam), eps=eps["u"][0], eps_p=tuple(eps["p"]),
                    eps_D=tuple(eps["D"]), eps_V=tuple(eps["V"]), preset="auto"), None
+
+
+#: The robust terms' share of the loop when gains are designed from the certified envelope:
+#: their boundary-layer slope is at most this fraction of lambda. The envelope counts them as a
+#: bounded disturbance (their help is not credited), so weak robust terms serve it best.
+ROBUST_SHARE = 0.2
+
+
+def gains_at_lambda(channels, M: float, lam: float, rate: float,
+                    share: float = ROBUST_SHARE) -> Gains:
+    """Gains with ``lam`` [1/s] whose robust terms have the slope ``share * lam`` [1/s] in all
+    (never above the loop-gain ceiling), spread over the channels as in :func:`auto_gains`
+    (``eps_s`` proportional to ``sqrt(G_s / R_s)``). Slots whose channels all have zero weight
+    get ``eps = inf``: they neither act nor disturb."""
+    slope = max(0.0, min(share * lam, loop_gain_ceiling(rate) - lam))
+    slots: dict = {}
+    for ch in channels:
+        if ch.rho > 0:
+            R, G = slots.get((ch.group, ch.slot), (0.0, 0.0))
+            slots[(ch.group, ch.slot)] = (R + ch.rho, G + ch.weight ** 2 * ch.rho)
+    S = sum(math.sqrt(R * G) for R, G in slots.values())
+    eps = {"u": [PAPER_GAINS.eps], "p": list(PAPER_GAINS.eps_p), "D": list(PAPER_GAINS.eps_D),
+           "V": list(PAPER_GAINS.eps_V)}
+    for (group, slot), (R, G) in slots.items():
+        if G > 0 and slope > 0:
+            # slope = (sum_s sqrt(G_s R_s))^2 / (C M) with eps_s = sqrt(G_s / R_s) C / S.
+            C = S * S / (M * slope)
+            eps[group][slot] = math.sqrt(G / R) * C / S
+        else:
+            eps[group][slot] = math.inf
+    return replace(PAPER_GAINS, lam=float(lam), eps=eps["u"][0], eps_p=tuple(eps["p"]),
+                   eps_D=tuple(eps["D"]), eps_V=tuple(eps["V"]), preset="auto")
