@@ -14,9 +14,9 @@ modules below it, run on
   drives j1's and j2's sensors past 200 N m),
 
 each with the paper's controller and, for contrast, its ``no-sensor`` variant (no tau_s feedback).
-Checks: the parameters of every module controller (gains, robust and adaptive terms, predicted
-bound, and the velocity/acceleration bounds it hands to the modules above) are identical in every
-configuration it appears in; every joint's max|e| stays within its predicted bound; and how much
+Checks: the parameters of every module controller (gains, robust and adaptive terms) are
+identical in every configuration it appears in (its certified envelope may move: the sensor reads
+the modules above one sample late); every joint's max|e| stays within its predicted bound; and how much
 a lower joint's error moves, max|e - e_ref|, against the 3-module run of the same variant.
 
 Writes ``errors.png``, ``change.png``, ``table.csv``, ``table.md`` and ``summary.json`` to
@@ -91,8 +91,7 @@ def controller_fingerprint(setup) -> dict:
         p = mod.params
         out[mod.name] = {"scalars": p.scalars.tolist(), "friction": p.friction.tolist(),
                          "channels": p.channels.tolist(), "torque_limit": mod.torque_limit,
-                         "gains": repr(jb.gains), "predicted_bound": jb.predicted_bound,
-                         "vel_bound": jb.vel_bound, "accel_bound": jb.accel_bound}
+                         "gains": repr(jb.gains)}
     return out
 
 

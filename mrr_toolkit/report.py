@@ -127,7 +127,9 @@ class Report:
         }
 
     def to_json(self) -> str:
-        return json.dumps(self.as_dict(), indent=2) + "\n"
+        from .files import json_text  # noqa: PLC0415
+
+        return json_text(self.as_dict())
 
 
 # ------------------------------------------------------------------------------------ robot
@@ -219,9 +221,15 @@ def _remounted(s: Scenario, joint: int) -> tuple[Scenario, dict]:
                   f"[{', '.join(f'{round(x, 12) + 0.0:.4g}' for x in mount.rpy)}] rad"}
 
 
+#: Keys of a joint's bounds that belong to the certificate, not to its controller: a module
+#: added on top can move them (the sensors below read its load one sample late).
+CERTIFICATE_KEYS = frozenset({"predicted_bound", "vel_bound", "accel_bound", "notes"})
+
+
 def compare_joints(before: list[dict], after: list[dict], first_changed: int) -> dict:
-    """Per joint of ``after``: unchanged, changed (which keys of its bounds) or new; and whether
-    every joint below ``first_changed`` (0-based) is unchanged, bit for bit."""
+    """Per joint of ``after``: unchanged, envelope (its controller unchanged bit for bit, only
+    its certified envelope moved), changed (which keys of its bounds) or new; and whether every
+    joint below ``first_changed`` (0-based) keeps its controller, bit for bit."""
     rows = []
     for i, b in enumerate(after):
         if i >= len(before):
@@ -231,13 +239,15 @@ def compare_joints(before: list[dict], after: list[dict], first_changed: int) ->
             continue
         a = before[i]
         keys = [k for k in b if a.get(k) != b[k]]
-        rows.append({"name": b["name"], "status": "changed" if keys else "unchanged",
+        status = ("unchanged" if not keys else
+                  "envelope" if set(keys) <= CERTIFICATE_KEYS else "changed")
+        rows.append({"name": b["name"], "status": status,
                      "changed": keys, "predicted_bound": [a["predicted_bound"],
                                                           b["predicted_bound"]],
                      "lambda": [a["gains"]["lambda"], b["gains"]["lambda"]]})
     below = rows[:first_changed]
     return {"joints": rows, "below": [r["name"] for r in below],
-            "below_unchanged": all(r["status"] == "unchanged" for r in below)}
+            "below_unchanged": all(r["status"] in ("unchanged", "envelope") for r in below)}
 
 
 def reconfiguration(s: Scenario, bounds: dict) -> dict:
@@ -334,9 +344,11 @@ def make_figures(setup, run, verdict: dict, sweep: dict | None, series) -> tuple
                "] rad: links, joint axes z_j and rotor axes z_mi (misalignment drawn 10 times).",
                rf.configuration_sketch(setup.robot, sketch_pose(setup.robot))),
         Figure("tracking", "verification", "Tracking errors",
-               "Tracking error e = q - q_d of every joint with its predicted ultimate bound "
-               f"(dashed), like the paper's Fig. 2{worst}.",
-               rf.tracking_figure(run.t, run.e, names, bounds, setup.scenario.transient)),
+               "Tracking error e = q - q_d of every joint at every plant step with its "
+               "certified envelope (shaded: the bound on |e| along the reference, from the "
+               f"datasheets alone), like the paper's Fig. 2{worst}.",
+               rf.tracking_figure(*_plant_error(run, setup), names, bounds,
+                                  setup.scenario.transient, _envelopes(setup))),
         Figure("motor_torques", "verification", "Motor torques",
                f"Motor torques tau_i (motor side); dotted: each motor's limit, when in "
                f"range{worst}.",
@@ -481,6 +493,23 @@ def build_report(config_arg: str | None, catalog: str | None = None, samples: in
 
 
 # ------------------------------------------------------------------------------------ write
+def _plant_error(run, setup):
+    """(t [s], e [rad]) of the run at every plant step (at the samples if not recorded)."""
+    if run.e_plant is None:
+        return run.t, run.e
+    s = setup.scenario
+    return np.arange(run.e_plant.shape[0]) / (s.rate * s.substeps), run.e_plant
+
+
+def _envelopes(setup):
+    """Per joint (t [s], E [rad]) of the certified envelope, or None when not certified."""
+    cert = setup.bounds.certificate
+    if cert is None or not cert.certified:
+        return None
+    h = 1.0 / (cert.rate * cert.substeps)
+    return [(np.arange(env.e_plant.size) * h, env.e_plant) for env in cert.joints]
+
+
 def check_output_dir(out_dir: Path | str) -> Path:
     """Refuse an output folder that is a file, whose parent is missing, or whose ``figures`` is
     not a folder; nothing is written."""

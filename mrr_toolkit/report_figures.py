@@ -170,9 +170,11 @@ def configuration_sketch(robot, q) -> str:
 
 # ------------------------------------------------------------------------------ verification
 @with_rc
-def tracking_figure(t, e, names, bounds, transient: float = 0.0) -> str:
-    """Tracking error e_i(t) of every joint with its predicted ultimate bound +-|e| (Fig. 2)."""
-    scale, unit = _scale(list(bounds) + [float(np.max(np.abs(e)))] if len(e) else list(bounds))
+def tracking_figure(t, e, names, bounds, transient: float = 0.0, envelopes=None) -> str:
+    """Tracking error e_i(t) of every joint (Fig. 2) with its certified envelope +-E_i(t)
+    (``envelopes``: per joint (t [s], E [rad]) or None), else its predicted bound +-|e|."""
+    finite = [b for b in bounds if np.isfinite(b)]
+    scale, unit = _scale(finite + [float(np.max(np.abs(e)))] if len(e) else finite or [1.0])
     rows, cols = _grid(len(names))
     fig = _figure(7.6, 1.55 * rows + 0.5)
     axes = fig.subplots(rows, cols, sharex=True, squeeze=False)
@@ -180,10 +182,18 @@ def tracking_figure(t, e, names, bounds, transient: float = 0.0) -> str:
         ax = axes[i // cols][i % cols] if cols > 1 else axes[i][0]
         tt, ee = envelope(t, e[:, i])
         ax.plot(tt, scale * ee, color=color(i), label=f"e of {name}")
-        b = scale * bounds[i]
-        ax.axhline(b, color=BOUND_COLOR, linestyle="--", linewidth=0.9)
-        ax.axhline(-b, color=BOUND_COLOR, linestyle="--", linewidth=0.9,
-                   label="predicted bound" if i == 0 else None)
+        b = scale * bounds[i] if np.isfinite(bounds[i]) else 0.0
+        if envelopes is not None and envelopes[i] is not None:
+            te, E = envelope(*envelopes[i])
+            E = np.abs(E)
+            ax.fill_between(te, -scale * E, scale * E, color=BOUND_COLOR, alpha=0.18,
+                            linewidth=0, label="certified envelope" if i == 0 else None)
+            ax.plot(te, scale * E, color=BOUND_COLOR, linewidth=0.7)
+            ax.plot(te, -scale * E, color=BOUND_COLOR, linewidth=0.7)
+        elif b > 0:
+            ax.axhline(b, color=BOUND_COLOR, linestyle="--", linewidth=0.9)
+            ax.axhline(-b, color=BOUND_COLOR, linestyle="--", linewidth=0.9,
+                       label="predicted bound" if i == 0 else None)
         if transient > 0:
             ax.axvspan(0, transient, color="#bbbbbb", alpha=0.3, linewidth=0)
         top = max(b, scale * float(np.max(np.abs(e[:, i]))) if len(e) else b)

@@ -475,9 +475,11 @@ def _reconfiguration_section(d: dict) -> Section:
     rc = d["reconfiguration"]
     s = Section("reconfiguration", "7. Reconfiguration")
     s.blocks.append(Para(
-        "Joint i's gains and bounds depend only on its own module and the joints below it. To "
-        "show which modules would need new gains, the bounds are re-derived here for changed "
-        "robots and compared with this robot's, joint by joint, bit for bit."))
+        "Joint i's controller (gains, robust and adaptive terms) depends only on its own module "
+        "and the joints below it. To show which modules would need new gains, the bounds are "
+        "re-derived here for changed robots and compared with this robot's, joint by joint, "
+        "bit for bit. A joint marked *envelope* keeps its controller; only its certified "
+        "envelope moves, because its torque sensor reads the modules above one sample late."))
     load = d["bounds"].get("sensor_load") or []
     if load:
         s.blocks.append(Para(
@@ -502,13 +504,13 @@ def _reconfiguration_section(d: dict) -> Section:
             continue
         below = case["below"]
         redo = [f"{j['name']} ({j['status']})" for j in case["joints"]
-                if j["status"] != "unchanged"]
-        keep = [j["name"] for j in case["joints"] if j["status"] == "unchanged"]
-        s.blocks.append(Para(f"Bounds or gains to re-derive: {', '.join(redo) or 'none'}. "
-                             f"Unchanged, bit for bit: {', '.join(keep) or 'none'}."))
+                if j["status"] in ("changed", "new")]
+        keep = [j["name"] for j in case["joints"] if j["status"] in ("unchanged", "envelope")]
+        s.blocks.append(Para(f"Gains to re-derive: {', '.join(redo) or 'none'}. "
+                             f"Controllers unchanged, bit for bit: {', '.join(keep) or 'none'}."))
         if below:
             s.blocks.append(Para(
-                f"Below the change ({', '.join(below)}): "
+                f"Below the change ({', '.join(below)}): controllers "
                 + ("**unchanged** ✓" if case["below_unchanged"] else "**CHANGED** ✗"),
                 "ok" if case["below_unchanged"] else "bad"))
         rows = []
@@ -519,8 +521,11 @@ def _reconfiguration_section(d: dict) -> Section:
                     else ("new module" if st == "new" else "–"))
             before, after = j["predicted_bound"]
             lb, la = j["lambda"]
-            rows.append((T(f"**{j['name']}**"), T(st, {"unchanged": "ok", "changed": "warn",
-                                                        "new": "new"}[st]), T(what),
+            if st == "envelope":
+                what = "certified envelope only"
+            rows.append((T(f"**{j['name']}**"), T(st, {"unchanged": "ok", "envelope": "ok",
+                                                        "changed": "warn", "new": "new"}[st]),
+                         T(what),
                          Cell(f"{fmt(before, 'e')} → {fmt(after, 'e')}",
                               (f"{p}.predicted_bound",), True),
                          Cell(f"{fmt(lb)} → {fmt(la)}", (f"{p}.lambda",), True)))

@@ -236,7 +236,7 @@ def test_html_references_nothing_external(planar):
 
 def test_numbers_equal_those_of_bounds_and_verify_json(planar, planar_json, cli, tmp_path):
     bounds_file, verify_file = tmp_path / "bounds.json", tmp_path / "verify.json"
-    assert cli(["bounds", "--json", str(bounds_file)]).code == 0
+    assert cli(["bounds", "--duration", "2", "--json", str(bounds_file)]).code == 0
     assert cli(["verify", "--duration", "2", "--json", str(verify_file)]).code == 0
     assert planar_json["bounds"] == json.loads(bounds_file.read_text(encoding="utf-8"))
     assert without_wall_time(planar_json["verify"]) == without_wall_time(
@@ -288,10 +288,15 @@ def test_reconfiguration_changes_nothing_below(planar_json, cli, tmp_path):
     for case in cases.values():
         assert case["error"] is None and case["below_unchanged"] is True
         k = case["first_changed_joint"]
-        assert [j["status"] for j in case["joints"][:k]] == ["unchanged"] * k
+        # the controllers below are the same bit for bit; at most their certified envelope
+        # moves (their sensors read the modules above one sample late)
+        for j in case["joints"][:k]:
+            assert j["status"] in ("unchanged", "envelope")
+            assert set(j["changed"]) <= {"predicted_bound", "vel_bound", "accel_bound", "notes"}
         assert case["below"] == [f"j{i + 1}" for i in range(k)]
     add = cases["add_on_top"]
-    assert [j["status"] for j in add["joints"]] == ["unchanged"] * 3 + ["new"]
+    assert [j["status"] for j in add["joints"]][3] == "new"
+    assert all(j["status"] in ("unchanged", "envelope") for j in add["joints"][:3])
     # turning j3 by 90 degrees makes its axis horizontal: its coupling with j1, j2 vanishes
     assert cases["remount_j3"]["joints"][2]["status"] == "changed"
     assert "coupling" in cases["remount_j3"]["joints"][2]["changed"]
@@ -300,30 +305,33 @@ def test_reconfiguration_changes_nothing_below(planar_json, cli, tmp_path):
     data = robot_data("paper_planar3")
     data["modules"].append({"type": "paper_joint_3", "id": "j4"})
     out = tmp_path / "b.json"
-    assert cli(["bounds", str(write_yaml(tmp_path / "plus.yaml", data)), "--json",
-                str(out)]).code == 0
+    assert cli(["bounds", str(write_yaml(tmp_path / "plus.yaml", data)), "--duration", "2",
+                "--json", str(out)]).code == 0
     derived = json.loads(out.read_text(encoding="utf-8"))["joints"]
+    # (the same horizon: the fixture's report runs 2 s)
     assert [j["predicted_bound"][1] for j in add["joints"]] == [j["predicted_bound"]
                                                                 for j in derived]
 
 
 def test_reconfiguration_section_lists_no_change_below(planar):
     page = parse_page(planar[0] / "report.html")
-    assert [r[1] for r in page.tables["table-reconf-add_on_top"][1:]] == \
-        ["unchanged", "unchanged", "unchanged", "new"]
-    assert [r[1] for r in page.tables["table-reconf-remount_j2"][1:2]] == ["unchanged"]
-    assert [r[1] for r in page.tables["table-reconf-remount_j3"][1:3]] == ["unchanged"] * 2
+    keep = {"unchanged", "envelope"}
+    assert [r[1] for r in page.tables["table-reconf-add_on_top"][1:]][3] == "new"
+    assert {r[1] for r in page.tables["table-reconf-add_on_top"][1:4]} <= keep
+    assert {r[1] for r in page.tables["table-reconf-remount_j2"][1:2]} <= keep
+    assert {r[1] for r in page.tables["table-reconf-remount_j3"][1:3]} <= keep
 
 
 # ----------------------------------------------------------------------- other robots, options
 def test_spatial_arm_report(cli, tmp_path):
     out = tmp_path / "arm"
     result = cli(["report", "spatial_arm6", "-o", str(out), "--duration", "1", "--sensor-sweep"])
-    assert result.code == 0 and "report.html" in result.out
+    assert result.code == 3 and "report.html" in result.out  # written, not certified
     data = json.loads((out / "report.json").read_text(encoding="utf-8"))
+    assert data["verify"]["verdict"] == "not-certified"
     bounds_file = tmp_path / "b.json"
-    assert cli(["bounds", "spatial_arm6", "--target-error", "0.001", "--json",
-                str(bounds_file)]).code == 0
+    assert cli(["bounds", "spatial_arm6", "--target-error", "0.001", "--duration", "1",
+                "--json", str(bounds_file)]).code == 3
     bounds = json.loads(bounds_file.read_text(encoding="utf-8"))
     # The sensor load is taken over the run's horizon: 1 s here, the scenario's 18 s there.
     report_load, cli_load = data["bounds"].pop("sensor_load"), bounds.pop("sensor_load")
@@ -371,10 +379,11 @@ def test_sensor_sweep_and_samples(cli, tmp_path):
     alone = json.loads(one.read_text(encoding="utf-8"))
     assert ripple["runs"][k]["max_abs_error"] == [j["max_abs_error"] for j in alone["joints"]]
     assert ripple["runs"][k]["predicted_bound"] == [j["predicted_bound"] for j in alone["joints"]]
-    # ripple enters the bound through the sensor error, the delay does not
+    # ripple enters the bound through the sensor error, the delay through the reading's lag
     assert ripple["runs"][k]["predicted_bound"][0] > ripple["runs"][0]["predicted_bound"][0]
     delay = sweep["parameters"][2]
-    assert delay["runs"][-1]["predicted_bound"] == delay["runs"][0]["predicted_bound"]
+    assert all(a < b for a, b in zip(delay["runs"][0]["predicted_bound"],
+                                     delay["runs"][-1]["predicted_bound"]))
     worst = tmp_path / "w.json"
     assert cli(["verify", "--duration", "1", "--samples", "2", "--json", str(worst)]).code == 0
     assert without_wall_time(data["verify"]) == without_wall_time(
