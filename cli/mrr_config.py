@@ -110,10 +110,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="paper: the gains of eq. (38); auto: gains derived from --target-error "
                         "(default: the configuration's scenario, else paper)")
     p.add_argument("--target-error", type=float, default=None, metavar="E",
-                   help="wanted ultimate bound on |e| [rad] (implies --preset auto)")
+                   help="wanted bound on |e| [rad]: the largest value of every joint's "
+                        "certified envelope (implies --preset auto)")
     p.add_argument("--rate", type=float, default=None, metavar="HZ",
                    help="control rate [Hz], which caps the gains (default: the scenario's, "
                         "else 1000)")
+    p.add_argument("--duration", type=float, default=None, metavar="S",
+                   help="horizon of the certified envelope along the reference [s] (default: "
+                        "the scenario's)")
     _add_limits(p, steps=True)
 
     p = sub.add_parser("verify", help="simulate the distributed controller and check its bounds",
@@ -159,6 +163,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_view_arguments(p)
     _add_limits(p, steps=False)
+
+    p = sub.add_parser("export", help="the robot for MuJoCo, Drake, ROS 2 and MoveIt",
+                       description="Write the robot for another tool: mjcf (MuJoCo, rotors as "
+                                   "bodies with gear equalities), mjcf-armature (rotors lumped "
+                                   "as armature), urdf-armature (Drake's rotor tags), "
+                                   "ros2_control (the URDF with its <ros2_control> block and "
+                                   "the module controllers' YAML beside it), srdf (MoveIt).")
+    from mrr_toolkit.export_command import add_export_arguments
+
+    add_export_arguments(p)
     return parser
 
 
@@ -189,9 +203,13 @@ def _cmd_bounds(args) -> int:
     from mrr_toolkit.bounds_command import bounds_command, format_bounds_table
 
     report = bounds_command(args.config, args.catalog, args.preset, args.target_error, args.rate,
-                            args.json)
+                            args.json, args.duration)
     table = sys.stderr if args.json == "-" else sys.stdout  # stdout holds the JSON
     table.write(format_bounds_table(report))
+    if not report.certified:
+        reasons = report.certificate.reasons if report.certificate is not None else ()
+        table.write("certificate: NONE" + "".join(f"\n  - {r}" for r in reasons) + "\n")
+        return EXIT_UNCERTIFIED
     return EXIT_OK
 
 
@@ -224,6 +242,12 @@ def _cmd_report(args) -> int:
     return _EXIT_OF_STATUS.get(verdict_status(verdict), EXIT_FAILED)
 
 
+def _cmd_export(args) -> int:
+    from mrr_toolkit.export_command import export_command
+
+    return export_command(args)
+
+
 def _cmd_view(args) -> int:
     from mrr_toolkit.view import view_command
 
@@ -232,7 +256,7 @@ def _cmd_view(args) -> int:
 
 _COMMANDS = {"build": _cmd_build, "modules": _cmd_modules, "robots": _cmd_robots,
              "bounds": _cmd_bounds, "verify": _cmd_verify, "report": _cmd_report,
-             "view": _cmd_view}
+             "view": _cmd_view, "export": _cmd_export}
 
 
 def _limits_of(args) -> dict:

@@ -15,7 +15,7 @@ from .tables import text_table
 
 def bounds_command(arg: str | None, catalog: str | None, preset: str | None,
                    target_error: float | None, rate: float | None,
-                   json_path: str | None) -> BoundsReport:
+                   json_path: str | None, duration: float | None = None) -> BoundsReport:
     """Derive the bounds; write the JSON to ``json_path`` when given (``-``: stdout), by the
     rules of :class:`~mrr_toolkit.files.Outputs` (checked before any work).
 
@@ -34,6 +34,8 @@ def bounds_command(arg: str | None, catalog: str | None, preset: str | None,
                                          and 0 < target_error <= TARGET_ERROR_MAX):
         raise ConfigError(None, "--target-error", target_error,
                           f"must be a number > 0 and <= {TARGET_ERROR_MAX:g} rad")
+    if duration is not None and not (math.isfinite(duration) and 0 < duration <= 1e4):
+        raise ConfigError(None, "--duration", duration, "must be a number > 0 and <= 1e4 s")
     if preset == "paper" and target_error is not None:
         raise ConfigError(None, "--preset", "paper", "conflicts with --target-error (which "
                                                     "designs auto gains): give one of them")
@@ -45,13 +47,14 @@ def bounds_command(arg: str | None, catalog: str | None, preset: str | None,
             model = RobotModel.from_urdf(arg)
             report = derive_bounds(model, preset="auto" if target_error is not None else
                                    (preset or "paper"), target_error=target_error,
-                                   rate=rate if rate is not None else 1000.0, duration=18.0)
+                                   rate=rate if rate is not None else 1000.0,
+                                   duration=duration if duration is not None else 18.0)
         else:
             from .scenario import load_scenario  # noqa: PLC0415
             from .verify import scenario_bounds  # noqa: PLC0415
 
             scenario = load_scenario(arg, {"preset": preset, "target_error": target_error,
-                                           "rate": rate}, catalog)
+                                           "rate": rate, "duration": duration}, catalog)
             report = scenario_bounds(scenario, RobotModel.from_config(scenario.config))
         if slot is not None:
             outputs.put(slot, json_text(report.as_dict()))

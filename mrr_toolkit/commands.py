@@ -26,16 +26,22 @@ def load_robot(config: str | None, catalog: str | None = None) -> RobotConfig:
 
 def build_command(config: str | None, catalog: str | None, output: str | None) -> str:
     """``mrr-config build``: the URDF text; written to ``output`` when given (``-``: stdout),
-    by the rules of :class:`~mrr_toolkit.files.Outputs`."""
+    by the rules of :class:`~mrr_toolkit.files.Outputs`, with the SRDF (MoveIt's adjacent-pair
+    collision exclusions) beside a URDF file as ``<stem>.srdf``."""
     from .assemble import build_urdf  # noqa: PLC0415
+    from .export.srdf import srdf_path_for, srdf_text  # noqa: PLC0415
     from .files import Outputs  # noqa: PLC0415
 
     with Outputs([resolve_config(config), catalog]) as outputs:
         slot = outputs.file("-o", output, "URDF")
+        srdf = (outputs.file("-o", str(srdf_path_for(output)), "SRDF")
+                if output not in (None, "-") else None)
         robot = load_robot(config, catalog)
         text = build_urdf(robot)
         if slot is not None:
             outputs.put(slot, text)
+            if srdf is not None:
+                outputs.put(srdf, srdf_text(robot))
             outputs.commit()
     return text
 

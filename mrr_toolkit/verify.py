@@ -45,8 +45,15 @@ class Setup:
     controller: DistributedController
     friction: tuple
     sensors: tuple
+    plant: str = "pinocchio"
 
     def run(self, friction=None, seed=None, progress=None) -> SimResult:
+        """One closed-loop run on the setup's plant (``pinocchio``, or ``mujoco`` on the
+        exported MJCF: a second engine that shares no dynamics code with the first)."""
+        if self.plant == "mujoco":
+            from .mujoco_plant import run_setup_mujoco  # noqa: PLC0415
+
+            return run_setup_mujoco(self, friction, seed, progress)
         s = self.scenario
         payload = payload_inertia(s)
         self.controller.reset()
@@ -112,13 +119,14 @@ def scenario_bounds(s: Scenario, robot: RobotModel) -> BoundsReport:
                          payload_change=payload_inertia(s))
 
 
-def prepare(s: Scenario, robot: RobotModel | None = None) -> Setup:
-    """Model, bounds and controllers of a scenario (``robot`` reuses an existing model)."""
+def prepare(s: Scenario, robot: RobotModel | None = None, plant: str = "pinocchio") -> Setup:
+    """Model, bounds and controllers of a scenario (``robot`` reuses an existing model);
+    ``plant``: the engine the runs use (``pinocchio`` or ``mujoco``)."""
     robot = robot if robot is not None else RobotModel.from_config(s.config)
     bounds = scenario_bounds(s, robot)
     controller = DistributedController.design(robot.modules, bounds, s.variant)
     return Setup(s, robot, bounds, controller, scenario_friction(s, robot),
-                 _sensor_models(s, robot))
+                 _sensor_models(s, robot), plant)
 
 
 @dataclass(frozen=True)
@@ -272,8 +280,8 @@ def draw_friction(setup: Setup, rng: np.random.Generator) -> tuple:
 
 
 def _sample_worker(args):
-    scenario, seeds = args
-    setup = prepare(scenario)
+    scenario, seeds, plant = args
+    setup = prepare(scenario, plant=plant)
     out = []
     for seed in seeds:
         friction = draw_friction(setup, np.random.default_rng(seed))
@@ -297,18 +305,20 @@ def _merge(all_checks: list, all_reasons: list, n: int) -> tuple:
     return worst, reasons
 
 
-def verify(s: Scenario, samples: int = 0, progress=None, workers: int | None = None):
+def verify(s: Scenario, samples: int = 0, progress=None, workers: int | None = None,
+           plant: str = "pinocchio"):
     """Simulate, check, and (with ``samples``) repeat over drawn friction; returns
-    (Verdict, Setup, SimResult of the nominal run)."""
+    (Verdict, Setup, SimResult of the nominal run). ``plant``: ``pinocchio`` (the exact plant
+    the certificate models) or ``mujoco`` (the exported MJCF, a cross-check)."""
     start = time.perf_counter()
-    setup = prepare(s)
+    setup = prepare(s, plant=plant)
     run = setup.run(progress=progress)
     checks, reasons = check_run(setup, run)
     all_checks, all_reasons = [checks], [reasons]
     if samples > 0:
         seeds = [s.seed * 100003 + k + 1 for k in range(samples)]
         workers = workers or min(os.cpu_count() or 1, samples)
-        chunks = [(s, seeds[w::workers]) for w in range(workers)]
+        chunks = [(s, seeds[w::workers], plant) for w in range(workers)]
         if workers == 1:
             results = [_sample_worker(chunks[0])]
         else:
@@ -329,6 +339,6 @@ def verify(s: Scenario, samples: int = 0, progress=None, workers: int | None = N
                     for j in setup.bounds.joints if not math.isfinite(j.predicted_bound)]
         reasons = reasons or ["no certificate covers this run"]
     verdict = Verdict(setup.robot.name, status == "pass", tuple(reasons), tuple(worst),
-                      s.summary(), time.perf_counter() - start, samples, sim_s * (1 + samples),
-                      status)
+                      {**s.summary(), "plant": plant}, time.perf_counter() - start, samples,
+                      sim_s * (1 + samples), status)
     return verdict, setup, run

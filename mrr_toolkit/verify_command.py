@@ -45,12 +45,29 @@ def add_verify_arguments(p) -> None:
                    help="scale the true friction's variation around each datasheet range's "
                         "middle (1 = the datasheet; 3 = three times its range)")
     p.add_argument("--seed", type=int, default=None)
+    p.add_argument("--plant", choices=("pinocchio", "mujoco"), default="pinocchio",
+                   help="the engine of the runs: pinocchio (the exact plant the certificate "
+                        "models, default) or mujoco (the exported MJCF, a second engine; needs "
+                        "the mujoco extra)")
     p.add_argument("--report", default=None, metavar="DIR",
                    help="also write the bound report of this scenario into DIR (as "
                         "`mrr-config report`)")
     p.add_argument("--view", action="store_true", help="open the Meshcat view of the run")
     p.add_argument("--no-open", action="store_true", help="with --view: print the URL only")
     p.add_argument("--port", type=int, default=None, help="with --view: web port")
+
+
+def _plant(name: str) -> str:
+    """The plant option, checked: mujoco needs its optional extra."""
+    if name == "mujoco":
+        import importlib.util  # noqa: PLC0415
+
+        if importlib.util.find_spec("mujoco") is None:
+            from .errors import ConfigError  # noqa: PLC0415
+
+            raise ConfigError(None, "--plant", name, "needs MuJoCo: pip install "
+                                                     "'mrr-toolkit[mujoco]'")
+    return name
 
 
 def overrides_from(args) -> dict:
@@ -131,7 +148,8 @@ def verify_command(config, catalog, args) -> tuple[Verdict, SimResult]:
                 bar.refresh()
 
         try:
-            verdict, setup, run = verify(scenario, samples=args.samples, progress=progress)
+            verdict, setup, run = verify(scenario, samples=args.samples, progress=progress,
+                                         plant=_plant(args.plant))
         finally:
             if bar is not None:
                 bar.close()

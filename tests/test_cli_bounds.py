@@ -37,10 +37,10 @@ def test_default_robot_table_and_json(tmp_path, capsys):
 
 def test_bounds_of_a_built_urdf_equal_those_of_its_config(tmp_path, capsys):
     urdf = tmp_path / "arm.urdf"
-    assert main(["build", "spatial_arm6", "-o", str(urdf)]) == 0
+    assert main(["build", "paper_planar3", "-o", str(urdf)]) == 0
     a, b = tmp_path / "a.json", tmp_path / "b.json"
-    assert main(["bounds", "spatial_arm6", "--target-error", "1e-3", "--json", str(a)]) == 0
-    assert main(["bounds", str(urdf), "--target-error", "1e-3", "--json", str(b)]) == 0
+    assert main(["bounds", "paper_planar3", "--target-error", "2e-4", "--json", str(a)]) == 0
+    assert main(["bounds", str(urdf), "--target-error", "2e-4", "--json", str(b)]) == 0
     capsys.readouterr()
     assert json.loads(a.read_text())["joints"] == json.loads(b.read_text())["joints"]
 
@@ -94,7 +94,8 @@ def test_existing_json_is_left_alone_on_error(tmp_path):
 def test_bounds_follow_the_scenario_that_verify_runs(tmp_path, capsys):
     """spatial_arm6's scenario asks for auto gains with a 1 mrad target: both commands use it."""
     b, v = tmp_path / "b.json", tmp_path / "v.json"
-    assert main(["bounds", "spatial_arm6", "--json", str(b)]) == 0
+    # no certificate covers the spatial arm at 1 kHz (exit 3); the gains are still designed
+    assert main(["bounds", "spatial_arm6", "--json", str(b)]) == 3
     # 0 verified or 3 not certified (what the run's certificate covers is not this test's topic)
     assert main(["verify", "spatial_arm6", "--duration", "1", "--json", str(v)]) in (0, 3)
     capsys.readouterr()

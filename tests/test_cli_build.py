@@ -42,7 +42,8 @@ def test_build_to_file_writes_the_same_bytes_as_stdout(cli, tmp_path):
     assert to_file.code == 0 and to_file.out == "" and to_file.err == ""
     to_stdout = cli(["build", "spatial_arm6"])
     assert out.read_bytes() == to_stdout.out.encode("utf-8")
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["robot.urdf"]  # no temporary left
+    # the SRDF (MoveIt's adjacent-pair exclusions) beside it, and no temporary left
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["robot.srdf", "robot.urdf"]
 
 
 def test_build_is_byte_identical_across_processes(tmp_path, cli):
