@@ -101,7 +101,7 @@ def _stribeck_slope(f_s: float, f_tau: float) -> float:
     return f_s * math.sqrt(2.0 * max(f_tau, 0.0) / math.e)
 
 
-def window_bounds(spec: FrictionSpec, v_lo, v_hi, dv, n_split: int = 4):
+def window_bounds(spec: FrictionSpec, v_lo, v_hi, dv, n_split: int = 24):
     """Friction mismatch bounds over velocity windows, for the certified envelope.
 
     The controller applies hat f(qd_k) at the sample; the plant's friction is f(q(t), qd(t))

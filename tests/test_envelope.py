@@ -1,0 +1,188 @@
+"""The certified envelope: its kernels against closed forms, its friction bounds against brute
+force, and the envelope against closed-loop runs it must contain."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mrr_toolkit.catalog import FrictionParams, FrictionSpec
+from mrr_toolkit.envelope import _respond, _segment_kernels, _truncate
+from mrr_toolkit.friction import window_bounds
+
+from conftest import robot_data, run_script, write_yaml
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "analysis"))
+
+
+# ----------------------------------------------------------------------------------- kernels
+@pytest.mark.parametrize("lam", [20.0, 100.0])
+def test_kernels_of_a_fast_sampled_loop_have_the_continuous_gains(lam):
+    """For lambda T -> 0 the loop is e'' = -2 lambda e' - lambda^2 e + w: its impulse responses
+    are non-negative, so their l1 norms are the DC gains, 1 / lambda^2 for e and 1 / lambda for
+    r = e' + lambda e (r' = -lambda r + w)."""
+    T, S = 1e-4, 2
+    K = int(12 / (lam * T))
+    dist, _ = _segment_kernels(lam, 1.0, 0.0, S, 0, 0.0, K, T, with_init=False)
+    e_sum = dist[0][0][0].sum() + dist[0][0][1]
+    r_sum = dist[3][0].sum() + dist[3][1]
+    assert e_sum == pytest.approx(1 / lam ** 2, rel=2e-3)
+    assert r_sum == pytest.approx(1 / lam, rel=2e-3)
+
+
+def test_the_response_integrates_a_held_acceleration_exactly():
+    """Zero gains: a unit acceleration in substep 0 of sample 0 moves e by h^2/2 then h per
+    step, exactly (the plant's constant-acceleration step)."""
+    T, S, L = 1e-3, 4, 3
+    out = [np.empty((L, S)), np.empty((L, S + 1)), np.empty((L, S)), np.empty(L),
+           np.empty((L, S))]
+    _respond(0.0, 1.0, 0.0, S, 0, 0.0, L, T, 0.0, 0.0, np.zeros(2), 0, *out)
+    h = T / S
+    expected = [0.5 * h * h + m * h * h for m in range(L * S)]
+    np.testing.assert_allclose(out[0].ravel(), expected, rtol=1e-12)
+    assert out[1][0, 1] == pytest.approx(h) and out[1][-1, -1] == pytest.approx(h)
+
+
+def test_truncation_keeps_the_kernel_sum():
+    g = np.exp(-np.arange(5000) / 50.0)
+    head, tail = _truncate(g)
+    assert head.size < g.size
+    assert head.sum() + tail == pytest.approx(g.sum(), rel=1e-12)
+    assert tail <= 1e-12 * g.sum()
+
+
+# ------------------------------------------------------------------------- friction windows
+def _spec() -> FrictionSpec:
+    return FrictionSpec(nominal=FrictionParams(1.2, 3.0, 4.0, 80.0),
+                        low=FrictionParams(1.2, 2.8, 4.0, 80.0),
+                        high=FrictionParams(1.8, 4.2, 6.0, 120.0), rho_f=0.5)
+
+
+def _f(v, b, fc, fs, ft):
+    return (fc + fs * np.exp(-ft * v * v)) * np.sign(v) + b * v
+
+
+@pytest.mark.parametrize("window", [(0.05, 0.09), (0.2, 0.4), (-0.3, -0.25), (0.9, 1.05)])
+def test_friction_mismatch_bound_holds_by_brute_force(window):
+    """max |hat f(v1) - f(v2)| over parameters in the box and v1, v2 of one sign in the window
+    (|v1 - v2| <= dv) stays below F - rho_f."""
+    spec = _spec()
+    lo, hi = window
+    dv = 0.01
+    F, P, _ = window_bounds(spec, np.array([lo]), np.array([hi]), np.array([dv]))
+    rng = np.random.default_rng(1)
+    n = 200000
+    v1 = rng.uniform(lo, hi, n)
+    v2 = np.clip(v1 + rng.uniform(-dv, dv, n), lo, hi)
+    par = [rng.uniform(getattr(spec.low, p), getattr(spec.high, p), n)
+           for p in ("b", "f_c", "f_s", "f_tau")]
+    nom = spec.nominal
+    worst = np.abs(_f(v1, nom.b, nom.f_c, nom.f_s, nom.f_tau) - _f(v2, *par)).max()
+    assert worst <= F[0] - spec.rho_f
+    assert worst >= 0.5 * (F[0] - spec.rho_f)  # and not absurdly loose
+    assert P[0] == 0.0  # one sign: no reversal pulse
+
+
+def test_a_window_through_zero_carries_the_reversal_pulse():
+    spec = _spec()
+    F, P, Y = window_bounds(spec, np.array([-0.01]), np.array([0.02]), np.array([0.01]))
+    # opposite signs: up to the nominal's and the largest static friction together
+    assert P[0] >= (spec.nominal.f_c + spec.nominal.f_s) + (spec.high.f_c + spec.high.f_s)
+    assert Y[:, 0].tolist()[:3] == [0.02, 1.0, 1.0]
+
+
+# --------------------------------------------------------------------- the run inside it
+@pytest.fixture(scope="module")
+def soundness():
+    import soundness as study
+
+    return study
+
+
+@pytest.mark.slow
+def test_runs_stay_inside_their_certificates(soundness):
+    """A small sample of the soundness study: built-in and random robots, drawn friction and
+    sensor noise, every variant the draws give; no certified run leaves its envelope."""
+    jobs = [("paper_planar3", "paper_planar3", 3, 1.5)]
+    jobs += [(f"random_{k}", soundness.random_config(k), 2, None) for k in (4, 7, 8)]
+    records = [soundness.study_one(job) for job in jobs]
+    summary = soundness.summarize(records)
+    assert summary["violations"] == 0
+    assert summary["certified_configurations"] >= 3
+    # the random draws cover the variants without a sensor, whose certificates are their own
+    assert {r["variant"] for r in records} >= {"paper", "no-sensor", "pd"}
+    for p in summary["robots"]:
+        if p["certified"]:
+            assert 1.0 <= p["ratio_min"] and p["ratio_median"] < 30
+
+
+def _verify_json(tmp_path, *options):
+    out = tmp_path / "v.json"
+    r = run_script(["verify", "--duration", "3", *options, "--json", str(out)])
+    return r, (json.loads(out.read_text()) if out.exists() else None)
+
+
+@pytest.mark.parametrize("options", [("--variant", "pd"), ("--variant", "no-sensor"),
+                                     ("--sensor-delay", "0.05"), ("--rate", "150"),
+                                     ("--sensor-noise", "2", "--sensor-ripple", "0.02")])
+def test_each_run_is_checked_against_a_certificate_for_what_ran(tmp_path, options):
+    """Controller variants, a 50 ms sensor delay, a 150 Hz controller with the paper's gains,
+    noisy sensors: each gets a bound derived for it, and the run stays within it."""
+    r, data = _verify_json(tmp_path, *options)
+    assert r.code == 0, r.out + r.err
+    assert data["verdict"] == "pass"
+    for j in data["joints"]:
+        assert 0 < j["envelope_use"] <= 1.0
+        assert math.isfinite(j["predicted_bound"]) and j["max_abs_error"] <= j["predicted_bound"]
+
+
+def test_the_bound_grows_with_what_it_covers(tmp_path):
+    """More sensor delay, more noise, a slower controller: a larger certified bound."""
+    base = [j["predicted_bound"] for j in _verify_json(tmp_path)[1]["joints"]]
+    for options in (("--sensor-delay", "0.02"), ("--sensor-noise", "2"), ("--rate", "300")):
+        other = [j["predicted_bound"] for j in _verify_json(tmp_path, *options)[1]["joints"]]
+        assert all(b < o for b, o in zip(base, other)), options
+
+
+def test_a_zero_stiction_nominal_gets_a_finite_certified_bound(tmp_path):
+    """Nominal f_s = 0: the regressor's f_tau entry is identically zero; its channel is dropped
+    (never eps = inf times rho = inf), and the bound is finite and certified."""
+    data = robot_data("paper_planar3")
+    for m in data["modules"][1:]:
+        m["overrides"] = {"friction": {
+            "nominal": {"b": 1.2, "f_c": 3.0, "f_s": 0.0, "f_tau": 80.0},
+            "range": {"b": [1.2, 1.8], "f_c": [2.8, 4.2], "f_s": [0.0, 0.02],
+                      "f_tau": [80.0, 120.0]}, "rho_f": 0.5}}
+    data["scenario"]["gains"] = {"preset": "auto", "target_error": 3e-4}
+    cfg = write_yaml(tmp_path / "fs0.yaml", data)
+    out = tmp_path / "b.json"
+    r = run_script(["bounds", str(cfg), "--duration", "3", "--json", str(out)])
+    assert r.code == 0, r.out + r.err
+    b = json.loads(out.read_text())
+    assert b["certified"] is True
+    for j in b["joints"]:
+        assert math.isfinite(j["c"]) and 0 < j["predicted_bound"] <= 3e-4
+        assert j["gains"]["eps_p"][3] is None  # infinite: written as null, and unused
+
+
+def test_a_wide_friction_range_on_small_modules_is_never_called_verified(tmp_path):
+    """The datasheet of the report: three act_medium modules, nominal at the low end of a
+    wide range. The controller tracks to about 1.1 mrad; no certificate covers it at 1 kHz, and
+    the verdict says so (exit 3), instead of passing against an unsound 1 mrad bound."""
+    fr = {"nominal": {"b": 0.01, "f_c": 0.005, "f_s": 0.003, "f_tau": 150},
+          "range": {"b": [0.01, 0.2], "f_c": [0.004, 0.006], "f_s": [0.002, 0.004],
+                    "f_tau": [120, 190]}, "rho_f": 0.002}
+    data = {"name": "legit3", "gravity": [0.0, 0.0, -9.81],
+            "modules": [{"type": "base_standard"}]
+            + [{"type": "act_medium", "id": f"j{k + 1}", "overrides": {"friction": fr},
+                **({"mount": {"xyz": [0, 0, 0], "rpy": [math.pi / 2, 0, 0]}} if k == 1 else {})}
+               for k in range(3)],
+            "scenario": {"duration": 2.0, "gains": {"preset": "auto", "target_error": 1e-3}}}
+    r = run_script(["verify", str(write_yaml(tmp_path / "legit.yaml", data))])
+    assert r.code == 3, r.out + r.err
+    assert "NOT CERTIFIED" in r.out and "PASS" not in r.out
