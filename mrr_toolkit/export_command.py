@@ -11,7 +11,7 @@ import argparse
 import json
 from pathlib import Path
 
-from .errors import ConfigError, InputFileError
+from .errors import ConfigError
 
 FORMATS = ("mjcf", "mjcf-armature", "urdf-armature", "ros2_control", "srdf")
 
@@ -33,13 +33,6 @@ def controllers_path_for(path: Path | str) -> Path:
     """Where the controller YAML of a ros2_control export goes."""
     p = Path(path)
     return p.with_name(f"{p.stem}_controllers.yaml")
-
-
-def _check_output(path: Path) -> None:
-    if path.is_dir():
-        raise InputFileError(path, "is a directory: give a file name")
-    if str(path.parent) and not path.parent.exists():
-        raise InputFileError(path, f"folder {path.parent} does not exist")
 
 
 def export_text(config_arg: str | None, fmt: str, catalog: str | None = None,
@@ -84,30 +77,23 @@ def export_command(args) -> int:
     """Run ``mrr-config export`` from parsed arguments; returns the exit code."""
     import sys  # noqa: PLC0415
 
-    from .files import write_atomic  # noqa: PLC0415
+    from .files import Outputs  # noqa: PLC0415
+    from .resources import resolve_config  # noqa: PLC0415
 
     to_stdout = args.output == "-"
     if to_stdout and args.format == "ros2_control":
         raise ConfigError(None, "--output", "-", "ros2_control writes two files (the URDF and "
                                                  "its controllers YAML): give a file name")
-    out = None if to_stdout else Path(args.output)
-    if out is not None:
-        _check_output(out)
-    files = export_text(args.config, args.format, args.catalog, args.timestep)
-    if out is None:
-        sys.stdout.write(files["main"])
-        return 0
-    write_atomic(out, files["main"])
-    if "controllers" in files:
-        write_atomic(controllers_path_for(out), files["controllers"])
+    with Outputs([resolve_config(args.config), args.catalog]) as outputs:
+        main = outputs.file("-o", args.output, "export")
+        extra = (outputs.file("-o", str(controllers_path_for(args.output)), "controllers YAML")
+                 if args.format == "ros2_control" else None)
+        files = export_text(args.config, args.format, args.catalog, args.timestep)
+        if to_stdout:
+            sys.stdout.write(files["main"])
+            return 0
+        outputs.put(main, files["main"])
+        if extra is not None:
+            outputs.put(extra, files["controllers"])
+        outputs.commit()
     return 0
-
-
-def write_srdf_beside(config, urdf_path: Path | str) -> Path:
-    """Write the SRDF of ``config`` beside the URDF at ``urdf_path`` (``mrr-config build -o``)."""
-    from .export.srdf import srdf_path_for, srdf_text  # noqa: PLC0415
-    from .files import write_atomic  # noqa: PLC0415
-
-    path = srdf_path_for(urdf_path)
-    write_atomic(path, srdf_text(config))
-    return path

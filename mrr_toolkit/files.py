@@ -108,6 +108,15 @@ def _reason(exc: OSError) -> str:
     return exc.strerror or exc.__class__.__name__
 
 
+def _toolkit_files() -> list[Path]:
+    """The toolkit's own data, read by every command: never an output (the built-in catalog,
+    robots and module templates)."""
+    from .resources import urdf_dir  # noqa: PLC0415
+
+    root = urdf_dir()
+    return [root / "catalog.yaml", *root.glob("robots/*.yaml"), *root.glob("modules/*")]
+
+
 class Outputs:
     """The outputs of one command, declared before the work and committed together after it.
 
@@ -120,7 +129,7 @@ class Outputs:
 
     def __init__(self, inputs=()):
         self._inputs = []
-        for p in inputs:
+        for p in (*inputs, *_toolkit_files()):
             if p is None or str(p) == STDOUT:
                 continue
             path = Path(p)

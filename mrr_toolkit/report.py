@@ -30,7 +30,6 @@ the Markdown). Nothing else in DIR is touched.
 from __future__ import annotations
 
 import dataclasses
-import json
 import os
 import sys
 from collections.abc import Callable
