@@ -35,7 +35,8 @@ class SimResult:
         tau_s: true sensor torques [N m]; tau_s_meas: what the controllers read [N m];
         diverged: None, or (time [s], joint name, reason); wall_time [s]; reversals: count of
         velocity reversals located within plant steps; e_plant: (N substeps + 1, n) e [rad] at
-        every plant step (t = m T / substeps), for the check against the certified envelope.
+        every plant step (t = m T / substeps), for the check against the certified envelope;
+        envelope: (N, n) the certified bound on |e| at the samples [rad], when one was derived.
     """
 
     robot: str
@@ -52,6 +53,7 @@ class SimResult:
     wall_time: float
     reversals: int
     e_plant: np.ndarray | None = None
+    envelope: np.ndarray | None = None
 
 
 @njit(cache=True)

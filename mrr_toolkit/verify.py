@@ -314,6 +314,10 @@ def verify(s: Scenario, samples: int = 0, progress=None, workers: int | None = N
     setup = prepare(s, plant=plant)
     run = setup.run(progress=progress)
     checks, reasons = check_run(setup, run)
+    cert = setup.bounds.certificate
+    if cert is not None and cert.certified:
+        env = np.column_stack([j.e_plant[::s.substeps][:len(run.t)] for j in cert.joints])
+        run = dataclasses.replace(run, envelope=env)
     all_checks, all_reasons = [checks], [reasons]
     if samples > 0:
         seeds = [s.seed * 100003 + k + 1 for k in range(samples)]

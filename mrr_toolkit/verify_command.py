@@ -89,9 +89,11 @@ def run_bytes(run: SimResult) -> bytes:
     """The run in the viewer's run format, with its velocities, reference and torques beside."""
     from .view import run_file_bytes  # noqa: PLC0415
 
-    return run_file_bytes(run.robot, run.joint_names, run.t, run.q, run.e,
-                          extra={"qd": run.qd, "q_d": run.q_d, "tau": run.tau,
-                                 "tau_s": run.tau_s, "tau_s_meas": run.tau_s_meas})
+    extra = {"qd": run.qd, "q_d": run.q_d, "tau": run.tau, "tau_s": run.tau_s,
+             "tau_s_meas": run.tau_s_meas}
+    if run.envelope is not None:
+        extra["envelope"] = run.envelope
+    return run_file_bytes(run.robot, run.joint_names, run.t, run.q, run.e, extra=extra)
 
 
 def save_run(path: str, run: SimResult) -> None:

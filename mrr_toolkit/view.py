@@ -28,6 +28,7 @@ key              shape        meaning
 ``t``            (N,) float   sample times [s], strictly increasing, N >= 1
 ``q``            (N, n) float joint angles [rad]
 ``e``            (N, n) float optional: tracking error q - q_ref [rad]
+``envelope``     (N, n) float optional: the certified bound on |e| at each sample [rad]
 ===============  ===========  ==========================================================
 
 Other keys are allowed and ignored (a simulator may store velocities or torques beside them). All
@@ -38,7 +39,8 @@ another robot (robot name or joint names differ).
 Playback is a ``meshcat.animation.Animation`` resampled at ``fps`` frames per second, whose clock is
 the run's time shifted to start at 0; its time slider is under "Open Controls > Animations >
 default > time". With the tracking error given, each output link blends from its URDF colour
-(no error) to red (the largest ``|e|`` of the run, over all joints).
+(no error) to red: at its certified envelope when the run carries one (``|e_i| / E_i(t)``), else at
+the largest ``|e|`` of the run, over all joints.
 
 Camera: Meshcat 0.3.2's orbit controls always turn about the scene's origin, so :func:`set_camera`
 shifts the whole scene (robot, grid, world axes) by ``-target`` and places the camera relative to
@@ -94,7 +96,7 @@ CAMERA_FOV_DEG = 35.0
 HIDDEN_ARROW_OPACITY = 0.35  # the faint copy of each arrow, seen through the links
 
 RUN_KEYS = ("robot", "joint_names", "t", "q")
-RUN_OPTIONAL_KEYS = ("e",)
+RUN_OPTIONAL_KEYS = ("e", "envelope")
 
 ROBOT_NODE = "robot"
 JOINT_AXES_NODE = "joint axes"
@@ -129,6 +131,7 @@ class Run:
         q: (N, n) joint angles [rad].
         e: (N, n) tracking errors [rad], or ``None``.
         source: the file it was read from (``""`` if built in code).
+        envelope: (N, n) certified bounds on |e| [rad], or ``None``.
     """
 
     robot: str
@@ -137,6 +140,7 @@ class Run:
     q: np.ndarray
     e: np.ndarray | None = None
     source: str = ""
+    envelope: np.ndarray | None = None
 
     @property
     def duration(self) -> float:
@@ -268,7 +272,7 @@ def _check_run(path: Path, data: dict) -> Run:
         fail(f"key joint_names lists {n} joints: at most {current().max_modules} modules "
              f"(raise it with --max-modules N)")
     arrays = {}
-    for key in ("t", "q", "e"):
+    for key in ("t", "q", "e", "envelope"):
         if key not in data:
             continue
         a = data[key]
@@ -279,7 +283,7 @@ def _check_run(path: Path, data: dict) -> Run:
     if t.ndim != 1 or t.size == 0:
         fail(f"key t must be a non-empty 1-D array of times [s], found shape {t.shape}")
     N = t.size
-    for key in ("q", "e"):
+    for key in ("q", "e", "envelope"):
         if key in arrays and arrays[key].shape != (N, n):
             fail(f"key {key} has shape {arrays[key].shape}, expected (N, n) = ({N}, {n}) from t "
                  f"and joint_names")
@@ -291,8 +295,10 @@ def _check_run(path: Path, data: dict) -> Run:
         k = int(np.argmax(np.diff(t) <= 0))
         fail(f"key t must be strictly increasing, but t[{k + 1}] = {t[k + 1]:g} s follows "
              f"t[{k}] = {t[k]:g} s")
+    if "envelope" in arrays and np.any(arrays["envelope"] < 0):
+        fail("key envelope holds a negative bound")
     return Run(str(name), tuple(str(x) for x in names), t, arrays["q"], arrays.get("e"),
-               str(path))
+               str(path), arrays.get("envelope"))
 
 
 def check_run_matches(run: Run, robot) -> None:
@@ -646,10 +652,16 @@ def animate_run(vis, robot, run: Run, color_by_error: bool = True,
     style_scene(vis)
     frame_camera(vis, _scene_points(robot, qs[:: max(1, frames // 60)], scene.style))
     error_scale = 0.0
+    by_envelope = color_by_error and run.e is not None and run.envelope is not None
     if color_by_error and run.e is not None:
         es = np.column_stack([np.interp(times, run.t, np.abs(run.e[:, j]))
                               for j in range(robot.n)])
         error_scale = float(np.max(np.abs(run.e)))
+        if by_envelope:  # |e_i| / E_i(t): 1 (red) is the certified envelope
+            env = np.column_stack([np.interp(times, run.t, run.envelope[:, j])
+                                   for j in range(robot.n)])
+            es = es / np.maximum(env, 1e-300)
+            error_scale = 1.0
     viz = scene.visualizer
     geom_model, geom_data = viz.visual_model, viz.visual_data
     anim = ma.Animation(default_framerate=rate)
@@ -675,7 +687,7 @@ def animate_run(vis, robot, run: Run, color_by_error: bool = True,
                             "material.color", "color", [float(c) for c in rgb])
     vis.set_animation(anim, play=play, repetitions=1)
     if _own(vis):
-        vis.legend = legend_html(robot, scene, run, error_scale, rate)
+        vis.legend = legend_html(robot, scene, run, error_scale, rate, by_envelope)
     return scene
 
 
@@ -738,7 +750,7 @@ def style_scene(vis) -> None:
 
 # ---------------------------------------------------------------------------------------- legend
 def legend_html(robot, scene: RobotScene, run: Run | None = None, error_scale: float = 0.0,
-                fps: float = 0.0) -> str:
+                fps: float = 0.0, by_envelope: bool = False) -> str:
     """The legend overlaid on the page: colours of the arrows, exaggeration, error colouring."""
     e = html.escape
 
@@ -762,7 +774,10 @@ def legend_html(robot, scene: RobotScene, run: Run | None = None, error_scale: f
             bar = ('<span style="display:inline-block;width:60px;height:8px;margin:0 6px;'
                    'vertical-align:middle;background:linear-gradient(90deg,#bfc7d1,#ff0000)">'
                    '</span>')
-            lines.append(f"link colour: |e<sub>i</sub>| 0{bar}{error_scale * 1e3:.3g} mrad")
+            if by_envelope:
+                lines.append(f"link colour: |e<sub>i</sub>| 0{bar}its certified envelope")
+            else:
+                lines.append(f"link colour: |e<sub>i</sub>| 0{bar}{error_scale * 1e3:.3g} mrad")
     body = "<br>".join(lines)
     return (f'<div id="mrr-legend" style="position:absolute;left:10px;top:10px;z-index:10;'
             f'padding:6px 9px;background:rgba(255,255,255,0.85);border-radius:4px;'

@@ -186,3 +186,15 @@ def test_a_wide_friction_range_on_small_modules_is_never_called_verified(tmp_pat
     r = run_script(["verify", str(write_yaml(tmp_path / "legit.yaml", data))])
     assert r.code == 3, r.out + r.err
     assert "NOT CERTIFIED" in r.out and "PASS" not in r.out
+
+
+def test_the_saved_run_carries_its_envelope_and_the_viewer_colours_by_it(tmp_path):
+    from mrr_toolkit.view import load_run
+
+    run_file, page = tmp_path / "r.npz", tmp_path / "v.html"
+    assert run_script(["verify", "--duration", "1", "--save", str(run_file)]).code == 0
+    run = load_run(run_file)
+    assert run.envelope is not None and run.envelope.shape == run.e.shape
+    assert np.all(np.abs(run.e) <= run.envelope)
+    assert run_script(["view", "--run", str(run_file), "--export", str(page)]).code == 0
+    assert "its certified envelope" in page.read_text(encoding="utf-8")
