@@ -159,3 +159,18 @@ def test_export_command_writes_every_format(tmp_path, capsys):
     assert "disable_collisions" in capsys.readouterr().out
     with pytest.raises(ConfigError, match="two files"):
         export_command(_args("--format", "ros2_control", "-o", "-"))
+
+
+def test_the_lumped_export_states_the_mass_error_it_makes():
+    """The armature model loses gamma_i I_mi z_mi^T z_j: on the planar paper robot every
+    z_mi^T z_j is 1, so the largest lost term is gamma_2 I_m2 = M_2 = 20 kg m^2 at any q."""
+    from mrr_toolkit.commands import load_robot
+    from mrr_toolkit.export.mjcf import lumped_mass_error, mjcf_text
+
+    config = load_robot("paper_planar3")
+    err = lumped_mass_error(config, samples=20)
+    assert err.largest == pytest.approx(20.0, rel=1e-9)
+    assert 0.0 < err.relative < 0.01
+    header = mjcf_text(config, "armature").splitlines()[1]
+    stated = lumped_mass_error(config)  # what the export computes: 200 configurations and 0
+    assert f"= {100 * stated.relative:.3g} % over {stated.samples} configurations" in header

@@ -27,6 +27,7 @@ rotors and housings are visual only (``contype = conaffinity = 0``, group 1).
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -197,4 +198,41 @@ def mjcf_text(config: RobotConfig, variant: str = "exact", timestep: float = 0.0
     ET.indent(root, space="  ")
     head = (f"<!-- {config.name}: MuJoCo model ({variant} rotors), exported by mrr-toolkit from "
             "its module catalog. -->\n")
+    if not exact:
+        err = lumped_mass_error(config)
+        head += (f"<!-- armature = I_m gamma^2 drops the rotor cross terms gamma_i I_mi "
+                 f"z_mi^T z_j of the mass matrix: max |M_exact - M_lumped| / max |M| = "
+                 f"{100 * err.relative:.3g} % over {err.samples} configurations within the joint "
+                 f"limits (largest term {err.largest:.3g} kg m^2). -->\n")
     return head + ET.tostring(root, encoding="unicode") + "\n"
+
+
+@dataclass(frozen=True)
+class LumpedError:
+    """What the ``armature`` variant loses: ``relative`` = max over the sampled configurations of
+    max |M_exact - M_lumped| / max |M_exact| [-]; ``largest`` the largest lost term [kg m^2]."""
+
+    relative: float
+    largest: float
+    samples: int
+
+
+def lumped_mass_error(config: RobotConfig, samples: int = 200, seed: int = 0) -> LumpedError:
+    """The mass-matrix error of the lumped (armature) model against the exact one.
+
+    The lumped model keeps each rotor's reflected inertia I_m gamma^2 on the diagonal and loses
+    ``M_ij = gamma_i I_mi z_mi^T z_j(q)`` (j < i, and its mirror): computed from the batched
+    coupling terms at ``samples`` configurations drawn within the joint limits (and q = 0).
+    """
+    from ..coupling import chain_constants, coupling_terms, pair_indices  # noqa: PLC0415
+    from ..model import RobotModel  # noqa: PLC0415
+
+    robot = RobotModel.from_config(config)
+    rng = np.random.default_rng(seed)
+    q = np.vstack([np.zeros(robot.n), rng.uniform(robot.lower, robot.upper, (samples, robot.n))])
+    dot = coupling_terms(chain_constants(robot), q).dot
+    lost = np.zeros(len(q))
+    for c, (i, _j) in enumerate(pair_indices(robot.n)):
+        lost = np.maximum(lost, np.abs(robot.gear[i] * robot.I_m[i] * dot[:, c]))
+    scale = np.array([np.abs(robot.mass_matrix(x)).max() for x in q])
+    return LumpedError(float((lost / scale).max()), float(lost.max()), len(q))
