@@ -138,7 +138,34 @@ def test_urdf_armature_has_no_mimic_and_drakes_rotor_tags(tmp_path):
                 for a in root.findall("transmission/actuator")]
     assert inertias == [m.datasheet.rotor.inertia for m in config.joint_modules]
     model = pin.buildModelFromXML(text)
-    assert model.nv == 6  # rotors fixed: one coordinate per joint, no mimic needed
+    assert model.nv == 6  # rotors merged: one coordinate per joint, no mimic needed
+    assert not [link for link in root.findall("link") if link.get("name").endswith("_rotor")]
+
+
+@pytest.mark.parametrize("name", ["paper_planar3", "spatial_arm6"])
+def test_urdf_armature_with_drakes_armature_is_the_exact_model_less_its_cross_terms(name):
+    """Rotors merged into their housings plus armature I_m gamma^2 (what Drake builds from the
+    tags) reproduce the exact mass matrix's diagonal and total mass; only the rotor cross terms
+    gamma_i I_mi z_mi^T z_j differ (the coupling terms, computed independently)."""
+    from mrr_toolkit.coupling import chain_constants, coupling_terms, pair_indices
+    from mrr_toolkit.model import RobotModel
+
+    config = _config(name)
+    exact = RobotModel.from_config(config)
+    model = pin.buildModelFromXML(urdf_armature_text(config))
+    model.armature = exact.I_m * exact.gear ** 2
+    data = model.createData()
+    assert sum(i.mass for i in model.inertias) == pytest.approx(
+        sum(i.mass for i in exact.model.inertias), rel=1e-12)
+    chain = chain_constants(exact)
+    for q in np.random.default_rng(3).uniform(exact.lower, exact.upper, (5, exact.n)):
+        M = pin.crba(model, data, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        cross = np.zeros((exact.n, exact.n))
+        dot = coupling_terms(chain, q[None]).dot[0]
+        for c, (i, j) in enumerate(pair_indices(exact.n)):
+            cross[i, j] = cross[j, i] = exact.gear[i] * exact.I_m[i] * dot[c]
+        np.testing.assert_allclose(M + cross, exact.mass_matrix(q), rtol=0, atol=1e-9)
 
 
 def _args(*argv):
