@@ -10,7 +10,7 @@ the hull: every sub-box enclosure is sound, so is the hull.
 
 from __future__ import annotations
 
-import itertools
+import functools
 import math
 
 import numpy as np
@@ -59,15 +59,23 @@ def _rot(axis, clo, chi, slo, shi, vlo, vhi):
 
 
 def _grid(lo: np.ndarray, hi: np.ndarray, dims: list[int], budget: int):
-    """Sub-boxes (B, n) lo/hi splitting ``dims`` evenly, at most ``budget`` boxes."""
+    """Sub-boxes (B, n) lo/hi splitting ``dims`` evenly, at most ``budget`` boxes (built once
+    per box, dims and budget: the three enclosures of a term share them; read-only)."""
+    return _grid_cached(tuple(map(float, lo)), tuple(map(float, hi)), tuple(dims), int(budget))
+
+
+@functools.lru_cache(maxsize=512)
+def _grid_cached(lo: tuple, hi: tuple, dims: tuple, budget: int):
+    lo, hi = np.array(lo), np.array(hi)
     per = max(1, int(math.floor(budget ** (1.0 / max(len(dims), 1))))) if dims else 1
-    edges = {d: np.linspace(lo[d], hi[d], per + 1) for d in dims}
-    cells = list(itertools.product(range(per), repeat=len(dims))) if dims else [()]
+    cells = np.indices((per,) * len(dims)).reshape(len(dims), -1).T if dims else \
+        np.zeros((1, 0), dtype=int)
     blo = np.tile(lo, (len(cells), 1))
     bhi = np.tile(hi, (len(cells), 1))
-    for c, cell in enumerate(cells):
-        for d, idx in zip(dims, cell):
-            blo[c, d], bhi[c, d] = edges[d][idx], edges[d][idx + 1]
+    for c, d in enumerate(dims):
+        edges = np.linspace(lo[d], hi[d], per + 1)
+        blo[:, d], bhi[:, d] = edges[cells[:, c]], edges[cells[:, c] + 1]
+    blo.flags.writeable = bhi.flags.writeable = False
     return blo, bhi
 
 
