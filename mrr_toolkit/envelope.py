@@ -305,6 +305,34 @@ def _window_min(x: np.ndarray, before: int, after: int) -> np.ndarray:
     return -_window_max(-x, before, after)
 
 
+#: Bytes of the envelope's arrays per control sample and joint (kernels, assumptions, outputs).
+ENVELOPE_BYTES_PER_SAMPLE = 8 * 60
+
+
+def envelope_bytes(K: int, substeps: int, n: int) -> float:
+    """Estimated memory of one envelope derivation [bytes]."""
+    return float(ENVELOPE_BYTES_PER_SAMPLE) * K * (substeps + 4) * max(n, 1)
+
+
+def _check_memory(K: int, substeps: int, n: int) -> None:
+    """Refuse, before allocating, an envelope that would not fit in half the free memory."""
+    import os  # noqa: PLC0415
+
+    from .errors import LimitError  # noqa: PLC0415
+    from .limits import human_bytes  # noqa: PLC0415
+
+    need = envelope_bytes(K, substeps, n)
+    try:
+        free = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return
+    if need > 0.5 * free:
+        raise LimitError(None, "duration * rate", K - 1,
+                         f"control samples: the certificate would need about "
+                         f"{human_bytes(need)}, more than half the free memory "
+                         f"({human_bytes(free)}); shorten the run or lower the rate")
+
+
 def _runs(mask: np.ndarray) -> list:
     """(start, stop) of every run of True in ``mask``."""
     d = np.diff(np.r_[0, mask.astype(np.int8), 0])
@@ -332,6 +360,7 @@ class EnvelopeProblem:
         self.rate = float(rate)
         self.substeps = int(substeps)
         self.K = K = int(round(duration * rate)) + 1
+        _check_memory(K, self.substeps, n)
         self.variant = variant
         self.sensors = tuple(sensors)
         self.initial_error = list(initial_error)

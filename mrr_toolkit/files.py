@@ -156,6 +156,10 @@ class Outputs:
 
         if not given:
             fail(f"empty path: give a file name for the {what}")
+        if not folder and given != STDOUT and given.endswith(("/", os.sep)):
+            fail(f"ends with '/', a folder: give a file name for the {what}")
+        if len(given) > 4096 or any(len(part) > 255 for part in Path(given).parts):
+            fail("the path is too long (at most 255 characters a name, 4096 in all)")
         if given == STDOUT:
             if folder:
                 fail(f"the {what} is a folder of files: it cannot go to standard output")
@@ -205,7 +209,8 @@ class Outputs:
         for s in self._slots:
             if s.target is None:
                 continue
-            if mine & {s.target, *(s.target / rel for rel in s.owned)}:
+            theirs = {s.target, *(s.target / rel for rel in s.owned)}
+            if mine & theirs or any(_same(a, b) for a in mine for b in theirs):
                 fail(f"is the same file as the output of {s.option}: give two different paths")
         slot = _Slot(option, given, real, folder, in_place, mode=mode,
                      owned=frozenset(owned))
@@ -284,12 +289,17 @@ class Outputs:
                 raise OutputFileError(s.given, f"{s.option}: cannot be written "
                                                f"({_reason(exc)})") from None
         for s in self._slots:
-            if s.target is None:
-                continue
+            if s.folder and s.target is not None:
+                _check_folder_members(s)
+        # Devices first (they cannot be staged): if one fails, no file has been replaced yet.
+        order = sorted((s for s in self._slots if s.target is not None),
+                       key=lambda s: not s.in_place)
+        for s in order:
             try:
                 if s.in_place:
                     with open(s.target, "wb") as fh:
                         fh.write(s.data)
+                        fh.flush()
                 elif s.folder:
                     _merge_folder(s)
                 else:
@@ -339,6 +349,30 @@ class Outputs:
         self.discard()
 
 
+def _member_target(dest: Path) -> Path:
+    """Where a folder member is written: through a symlink to its target."""
+    return Path(os.path.realpath(dest)) if dest.is_symlink() else dest
+
+
+def _check_folder_members(s: _Slot) -> None:
+    """Refuse, before anything is replaced, a member of an output folder that exists and is not
+    a regular file (or a symlink to one, or to nothing yet)."""
+    for rel in s.data:
+        dest = _member_target(s.target / rel)
+        try:
+            st = os.stat(dest)
+        except FileNotFoundError:
+            continue
+        except OSError as exc:
+            raise OutputFileError(s.target / rel, f"{s.option}: cannot be inspected "
+                                                  f"({_reason(exc)})") from None
+        if not stat.S_ISREG(st.st_mode):
+            raise OutputFileError(s.target / rel, f"{s.option}: is not a regular file (a "
+                                                  "folder, FIFO, socket or device): the "
+                                                  "report's files are written only to regular "
+                                                  "files; move it away")
+
+
 def _merge_folder(s: _Slot) -> None:
     """Put a staged folder in place: a new folder is the staging folder renamed; into an existing
     one each file is moved, and owned files this run did not make are removed."""
@@ -350,9 +384,17 @@ def _merge_folder(s: _Slot) -> None:
         except OSError:  # created meanwhile: merge
             pass
     for rel in sorted(s.data):
-        dest = s.target / rel
+        link = s.target / rel
+        dest = _member_target(link)
         dest.parent.mkdir(parents=True, exist_ok=True)
-        os.replace(s.tmp / rel, dest)
+        if dest != link:  # a symlink: its target is replaced, through a temporary beside it
+            fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.{os.getpid()}.", suffix=_TMP_SUFFIX,
+                                       dir=dest.parent)
+            os.close(fd)
+            shutil.copyfile(s.tmp / rel, tmp)
+            os.replace(tmp, dest)
+        else:
+            os.replace(s.tmp / rel, dest)
     for rel in s.owned - set(s.data):
         with contextlib.suppress(FileNotFoundError, IsADirectoryError):
             (s.target / rel).unlink()

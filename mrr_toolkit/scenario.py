@@ -132,6 +132,8 @@ def _trajectory(f: Fields) -> object:
     f.finish()
     if kind == "quintic" and values["duration"] <= 0:
         f.fail("duration", values["duration"], "must be > 0 s")
+    if kind == "quintic" and values["delay"] < 0:
+        f.fail("delay", values["delay"], "must be >= 0 s (the move starts after it)")
     if kind in ("cosine", "sine") and values["omega"] < 0:
         f.fail("omega", values["omega"], "must be >= 0 rad/s")
     return cls(**values)
@@ -171,6 +173,10 @@ def parse_scenario(config: RobotConfig, overrides: Mapping | None = None) -> Sce
     if rate < RATE_MIN:
         f.fail("rate", rate, f"must be >= {RATE_MIN:g} Hz (a control rate)")
     steps = duration * rate
+    if steps < 1.0:
+        raise ConfigError(*origin(("duration",)), duration,
+                          f"is shorter than one control period at {rate:g} Hz ({1 / rate:g} s): "
+                          "nothing would be simulated or checked")
     limit = current().max_steps
     if steps > limit:
         memory = simulation_bytes(int(steps), n)
@@ -243,6 +249,15 @@ def parse_scenario(config: RobotConfig, overrides: Mapping | None = None) -> Sce
     inf = f.sub("initial", {})
     q0 = inf.vector("q", n, None, unit="rad", limit=100.0) if inf.has("q") else None
     qd0 = inf.vector("qd", n, None, unit="rad/s", limit=1e3) if inf.has("qd") else None
+    for k, module in enumerate(config.joint_modules):
+        # A start outside the joint's range or speed is not a state the robot can be in.
+        joint = module.datasheet.joint
+        if q0 is not None and not joint.lower <= q0[k] <= joint.upper:
+            inf.fail(f"q[{k}]", q0[k], f"is outside joint {module.id}'s limits "
+                                       f"[{joint.lower:.4g}, {joint.upper:.4g}] rad")
+        if qd0 is not None and abs(qd0[k]) > joint.velocity:
+            inf.fail(f"qd[{k}]", qd0[k], f"is above joint {module.id}'s velocity limit "
+                                         f"{joint.velocity:.4g} rad/s")
     inf.finish()
 
     ff = f.sub("friction", {})
@@ -271,6 +286,12 @@ def parse_scenario(config: RobotConfig, overrides: Mapping | None = None) -> Sce
                     "delay": min(SENSOR_DELAY_MAX, duration)}.get(key, SENSOR_FULL_SCALE_MAX)
             unit = {"delay": "s", "noise": "N m", "resolution": "N m"}.get(key, "")
             sensor[key] = sf.number(key, low=0, high=high, unit=unit)
+    if "resolution" in sensor:
+        smallest = min(m.datasheet.sensor.full_scale for m in config.joint_modules)
+        if sensor["resolution"] > smallest:
+            sf.fail("resolution", sensor["resolution"], f"is coarser than the smallest sensor "
+                                                        f"full scale {smallest:g} N m: the "
+                                                        "sensor would read nothing")
     ripple_mode = sf.string("ripple_mode", "reading")
     if ripple_mode not in ("reading", "full_scale"):
         sf.fail("ripple_mode", ripple_mode, "expected 'reading' or 'full_scale'")

@@ -133,6 +133,8 @@ def load_yaml(path: Path | str) -> dict:
         raise InputFileError(path, "is a directory, expected a YAML file") from None
     except UnicodeDecodeError:
         raise InputFileError(path, "is not UTF-8 text, expected a YAML file") from None
+    except InputFileError:
+        raise  # already one line naming the file and why (too large, not a regular file)
     except OSError as exc:
         raise InputFileError(path, f"cannot be read ({exc.strerror or exc.__class__.__name__})") \
             from None

@@ -62,6 +62,32 @@ def joint_module_from_dict(d: dict) -> JointModule:
         sensor=SensorSpec(**d["sensor"]))
 
 
+def check_parses(path, text: str) -> None:
+    """urdfdom (inside Pinocchio) must read the URDF too: XML that is well formed but that it
+    refuses (e.g. stray processing instructions or text) is one line, not an internal error.
+    Its own console messages are kept off the terminal."""
+    import os  # noqa: PLC0415
+    import sys  # noqa: PLC0415
+    import tempfile  # noqa: PLC0415
+
+    import pinocchio as pin  # noqa: PLC0415
+
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with tempfile.TemporaryFile() as sink:
+            os.dup2(sink.fileno(), 2)
+            try:
+                pin.buildModelFromXML(text)
+            except (ValueError, RuntimeError) as exc:
+                raise InputFileError(path, f"the URDF parser refuses it "
+                                           f"({str(exc).splitlines()[0][:120]})") from None
+            finally:
+                os.dup2(saved, 2)
+    finally:
+        os.close(saved)
+
+
 def read_urdf_robot(path: Path | str, gravity=(0.0, 0.0, -9.81)) -> UrdfRobot:
     """Read a URDF written by ``mrr-config build``; one-line errors when it cannot be used.
 
@@ -118,6 +144,7 @@ def read_urdf_robot(path: Path | str, gravity=(0.0, 0.0, -9.81)) -> UrdfRobot:
     check_module_count(len(ids), len(ids), str(path), "<mrr_toolkit> modules")
     body = check_structure(path, root, {f"{i}_rotor" for i in ids})
     check_against_body(path, body, ids, sheets)
+    check_parses(path, text)
     if block.get("gravity") is not None:
         gravity = check_gravity(path, block.get("gravity"))
     return UrdfRobot(root.get("name", path.stem), text, tuple(ids), tuple(sheets),

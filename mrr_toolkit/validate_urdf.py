@@ -18,6 +18,7 @@ both values and how to rebuild the URDF from its configuration.
 
 from __future__ import annotations
 
+import math
 import re
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping
@@ -253,7 +254,8 @@ def check_structure(path, root: ET.Element, rotors: set[str]) -> dict:
         else:
             _fail(path, f"{what} mass = 0: must be > 0 kg (only a module's rotor may be "
                         f"massless)")
-    return {"links": links, "joints": joints, "parent_of": parent_of, "root": roots[0]}
+    return {"links": links, "joints": joints, "parent_of": parent_of, "root": roots[0],
+            "transmissions": root.findall("transmission")}
 
 
 def datasheet_from_data(path, entry, index: int) -> tuple[str, JointModule]:
@@ -360,6 +362,7 @@ def check_against_body(path, body: dict, ids: list[str], sheets: list[JointModul
         if abs(inertial.mass - d.rotor.mass) > max(ROTOR_MASS_ATOL, RTOL * d.rotor.mass):
             _mismatch(path, module_id, "the rotor mass", f"{inertial.mass:g} kg",
                       f"{d.rotor.mass:g} kg")
+        _check_drive(path, body, module_id, d, joint, rotor_joint)
         out_link = joint.find("child").get("link")
         found = _inertial(path, links[out_link], f"link {out_link}")
         mass = 0.0 if found is None else found[0].mass
@@ -381,6 +384,46 @@ def check_against_body(path, body: dict, ids: list[str], sheets: list[JointModul
         if lower not in chain:
             _fail(path, f"joint module {upper} is not mounted above {lower} as <mrr_toolkit> "
                         f"lists them (base to tip); {_REBUILD}")
+
+
+#: A rotor turns gamma times as far as its joint: its joint's limits must never bind.
+ROTOR_LIMIT_MIN = 1e6
+
+
+def _check_drive(path, body: dict, module_id: str, d: JointModule, joint, rotor_joint) -> None:
+    """The parts other tools read of a joint module: the transmission's reduction, the joint's
+    dynamics (gear * nominal b and f_c), and the rotor joint's (non-binding) limits."""
+    from .assemble import joint_dynamics  # noqa: PLC0415
+
+    for t in body.get("transmissions", ()):
+        j = t.find("joint")
+        if j is None or j.get("name") != module_id:
+            continue
+        for holder in (j, t.find("actuator")):
+            if holder is None:
+                continue
+            for tag in ("mechanical_reduction", "mechanicalReduction"):
+                for e in holder.findall(tag):
+                    try:
+                        value = float((e.text or "").strip())
+                    except ValueError:
+                        value = math.nan
+                    if not _close(value, d.gear_ratio):
+                        _mismatch(path, module_id, f"the transmission's {tag}",
+                                  f"{(e.text or '').strip()[:20]}", f"gear_ratio {d.gear_ratio:g}")
+    damping, friction = joint_dynamics(d)
+    for e in joint.findall("dynamics"):
+        for key, data in (("damping", damping), ("friction", friction)):
+            if e.get(key) is not None and not _close(float(e.get(key)), data):
+                _mismatch(path, module_id, f"the joint's dynamics {key}", e.get(key)[:20],
+                          f"{data:g} (gear ratio times the nominal friction)")
+    limit = rotor_joint.find("limit")
+    if limit is not None:
+        for key in ("lower", "upper"):
+            if limit.get(key) is not None and abs(float(limit.get(key))) < ROTOR_LIMIT_MIN:
+                _mismatch(path, module_id, f"the rotor joint's {key} limit", limit.get(key)[:20],
+                          f"|limit| >= {ROTOR_LIMIT_MIN:g} rad (a rotor turns gamma times as "
+                          "far as its joint: its limits must not bind)")
 
 
 def check_gravity(path, text: str) -> tuple[float, float, float]:

@@ -1,0 +1,139 @@
+"""Hostile inputs found by a second review: outputs that were replaced, lost or half-written,
+inputs that were believed unchecked, URDF edits that went unnoticed."""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+import pytest
+
+from conftest import robot_data, write_yaml
+
+
+def _digest(p: Path) -> str:
+    return hashlib.sha256(p.read_bytes()).hexdigest()
+
+
+def _one_line(run, *needles):
+    assert run.code == 2, (run.out, run.err)
+    lines = run.err.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in run.err, run.err
+    for n in needles:
+        assert n in lines[0], lines[0]
+
+
+def test_a_failing_device_output_replaces_no_file(cli, tmp_path):
+    """--save to a full device fails; the JSON written beside it must not have replaced the
+    old one (devices are written first, before any rename)."""
+    old = tmp_path / "pre.json"
+    old.write_text("old\n")
+    if not Path("/dev/full").exists():
+        pytest.skip("no /dev/full on this system")
+    _one_line(cli(["verify", "--duration", "0.2", "--json", str(old), "--save", "/dev/full"]),
+              "/dev/full", "no space")
+    assert old.read_text() == "old\n"
+
+
+def test_a_fifo_in_the_report_folder_is_not_replaced(cli, tmp_path):
+    out = tmp_path / "r"
+    out.mkdir()
+    os.mkfifo(out / "report.json")
+    _one_line(cli(["report", "-o", str(out), "--duration", "0.2"]), "report.json",
+              "not a regular file")
+    assert (out / "report.json").is_fifo()
+    assert sorted(p.name for p in out.iterdir()) == ["report.json"]  # nothing else written
+
+
+def test_a_symlink_in_the_report_folder_is_written_through(cli, tmp_path):
+    target = tmp_path / "elsewhere.md"
+    target.write_text("keep\n")
+    out = tmp_path / "r"
+    out.mkdir()
+    (out / "report.md").symlink_to(target)
+    assert cli(["report", "-o", str(out), "--duration", "0.2"]).code == 0
+    assert (out / "report.md").is_symlink()
+    assert target.read_text().startswith("# Bound report")
+
+
+def test_two_outputs_that_are_hard_links_of_one_file_are_refused(cli, tmp_path):
+    a, b = tmp_path / "a.json", tmp_path / "b.npz"
+    a.write_text("x\n")
+    os.link(a, b)
+    _one_line(cli(["verify", "--duration", "0.2", "--json", str(a), "--save", str(b)]),
+              "same file")
+    assert a.read_text() == "x\n"
+
+
+@pytest.mark.parametrize("path", ["newdir/", "a" * 300 + ".urdf"])
+def test_an_output_path_that_cannot_be_a_file_name_is_refused(cli, tmp_path, path):
+    _one_line(cli(["build", "-o", f"{tmp_path}{os.sep}{path}"]), "-o")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_no_command_may_overwrite_the_toolkits_own_files(cli):
+    from mrr_toolkit.resources import catalog_path
+
+    catalog = catalog_path()
+    before = _digest(catalog)
+    _one_line(cli(["export", "--format", "mjcf", "-o", str(catalog)]), "also an input")
+    _one_line(cli(["build", "-o", str(catalog)]), "also an input")
+    assert _digest(catalog) == before
+
+
+@pytest.mark.parametrize("options, needle", [
+    (["--duration", "1e-9"], "shorter than one control period"),
+    (["--sensor-resolution", "1e6"], "coarser than the smallest sensor full scale"),
+])
+def test_runs_that_would_check_nothing_are_refused(cli, options, needle):
+    _one_line(cli(["verify", *options]), needle)
+
+
+@pytest.mark.parametrize("initial, needle", [({"q": [4.0, 0.0, 0.0]}, "outside joint j1"),
+                                             ({"qd": [1000.0, 0.0, 0.0]}, "velocity limit")])
+def test_an_impossible_initial_state_is_bad_input_not_a_failed_run(cli, tmp_path, initial,
+                                                                   needle):
+    data = robot_data("paper_planar3")
+    data["scenario"]["initial"] = initial
+    _one_line(cli(["verify", str(write_yaml(tmp_path / "c.yaml", data))]), needle)
+
+
+def test_a_negative_start_delay_is_refused(cli, tmp_path):
+    data = robot_data("paper_planar3")
+    data["scenario"]["trajectory"] = {"type": "quintic", "start": 0, "goal": 1, "duration": 1,
+                                      "delay": -5}
+    _one_line(cli(["verify", str(write_yaml(tmp_path / "c.yaml", data))]), "delay")
+
+
+def test_a_file_too_large_says_so(cli, tmp_path):
+    big = tmp_path / "big.yaml"
+    big.write_text("a" * 2_000_000)
+    _one_line(cli(["build", str(big)]), "larger than")
+
+
+@pytest.fixture(scope="module")
+def built_urdf(tmp_path_factory):
+    from mrr_config import main
+
+    path = tmp_path_factory.mktemp("urdf") / "p3.urdf"
+    assert main(["build", "-o", str(path)]) == 0
+    return path.read_text()
+
+
+@pytest.mark.parametrize("old, new, needle", [
+    ("<mechanical_reduction>100.0</mechanical_reduction>",
+     "<mechanical_reduction>50</mechanical_reduction>", "mechanical_reduction"),
+    ('damping="120.0"', 'damping="9999"', "dynamics damping"),
+    ("</robot>", '<?php system("id"); ?><![CDATA[ junk ]]></robot>', "URDF parser refuses"),
+])
+def test_an_edited_urdf_body_is_refused_in_one_line(cli, tmp_path, built_urdf, old, new, needle):
+    assert old in built_urdf
+    path = tmp_path / "edited.urdf"
+    path.write_text(built_urdf.replace(old, new, 1))
+    _one_line(cli(["bounds", str(path)]), needle)
+
+
+def test_an_envelope_that_would_not_fit_in_memory_is_refused_before_allocating(cli):
+    _one_line(cli(["verify", "--max-steps", "1000000000000", "--duration", "1e6", "--rate",
+                   "1e6"]), "free memory")
