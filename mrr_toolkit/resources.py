@@ -46,6 +46,11 @@ def resolve_config(name_or_path: str | None) -> Path:
     if name_or_path is None:
         return robots_dir() / f"{DEFAULT_ROBOT}.yaml"
     path = Path(name_or_path)
+    if len(str(name_or_path)) > 4096 or any(len(part) > 255 for part in path.parts):
+        from .errors import InputFileError  # noqa: PLC0415
+
+        raise InputFileError(str(name_or_path)[:60] + "...", "the path is too long (at most 255 "
+                                                            "characters a name, 4096 in all)")
     if path.exists() or path.suffix:
         return path
     builtin = robots_dir() / f"{name_or_path}.yaml"

@@ -137,3 +137,7 @@ def test_an_edited_urdf_body_is_refused_in_one_line(cli, tmp_path, built_urdf, o
 def test_an_envelope_that_would_not_fit_in_memory_is_refused_before_allocating(cli):
     _one_line(cli(["verify", "--max-steps", "1000000000000", "--duration", "1e6", "--rate",
                    "1e6"]), "free memory")
+
+
+def test_an_over_long_configuration_path_is_one_line(cli, tmp_path):
+    _one_line(cli(["build", str(tmp_path / ("a" * 5000 + ".yaml"))]), "too long")
