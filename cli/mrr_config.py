@@ -200,7 +200,8 @@ def _cmd_robots(args) -> int:
 
 
 def _cmd_bounds(args) -> int:
-    from mrr_toolkit.bounds_command import bounds_command, format_bounds_table
+    from mrr_toolkit.bounds_command import bounds_command
+    from mrr_toolkit.tables import format_bounds_table  # what str(report) gives
 
     report = bounds_command(args.config, args.catalog, args.preset, args.target_error, args.rate,
                             args.json, args.duration)
@@ -214,7 +215,8 @@ def _cmd_bounds(args) -> int:
 
 
 def _cmd_verify(args) -> int:
-    from mrr_toolkit.verify_command import format_verdict, verdict_status, verify_command
+    from mrr_toolkit.tables import format_verdict  # what str(verdict) gives
+    from mrr_toolkit.verify_command import verdict_status, verify_command
 
     verdict, run = verify_command(args.config, args.catalog, args)
     table = sys.stderr if "-" in (args.json, args.save) else sys.stdout
@@ -230,7 +232,8 @@ def _cmd_verify(args) -> int:
 
 def _cmd_report(args) -> int:
     from mrr_toolkit.report import report_command
-    from mrr_toolkit.verify_command import check_draws, format_verdict, verdict_status
+    from mrr_toolkit.tables import format_verdict
+    from mrr_toolkit.verify_command import check_draws, verdict_status
 
     check_draws(args.samples)
     overrides = {} if args.duration is None else {"duration": args.duration}

@@ -151,6 +151,38 @@ class BoundsReport:
         return (self.certificate is not None and self.certificate.certified
                 and all(math.isfinite(j.predicted_bound) for j in self.joints))
 
+    def envelopes(self) -> list | None:
+        """Per joint (t [s], E [rad]): the certified envelope at every plant step
+        t = k / (rate * substeps), or None without a certificate."""
+        cert = self.certificate
+        if cert is None or not cert.certified:
+            return None
+        h = 1.0 / (cert.rate * cert.substeps)
+        return [(np.arange(j.e_plant.size) * h, j.e_plant) for j in cert.joints]
+
+    def __str__(self) -> str:
+        """The table ``mrr-config bounds`` prints."""
+        from .tables import format_bounds_table  # noqa: PLC0415
+
+        return format_bounds_table(self)
+
+    def __repr__(self) -> str:
+        return (f"<BoundsReport {self.robot}: {len(self.joints)} joints, preset {self.preset}, "
+                f"{self.rate:g} Hz, {'certified' if self.certified else 'NOT certified'}>")
+
+    def _repr_html_(self) -> str:
+        from .tables import bounds_layout  # noqa: PLC0415
+
+        return bounds_layout(self).html()
+
+    def plot(self):
+        """A Matplotlib Figure of every joint's certified envelope E_i(t) [rad] along the
+        reference, with its predicted bound (no pyplot: save it with ``fig.savefig``)."""
+        from .report_figures import envelope_figure  # noqa: PLC0415
+
+        return envelope_figure([j.name for j in self.joints], self.envelopes(),
+                               [j.predicted_bound for j in self.joints])
+
     def as_dict(self) -> dict:
         cert = self.certificate
         return {"robot": self.robot, "preset": self.preset, "target_error": self.target_error,

@@ -26,6 +26,7 @@ import numpy as np
 
 from .catalog import JointModule
 from .config import RobotConfig
+from .errors import ConfigError
 from .urdf_data import UrdfRobot, read_urdf_robot
 
 
@@ -130,20 +131,40 @@ class RobotModel:
         """Load a URDF written by ``mrr-config build`` (it carries the module data)."""
         return cls(read_urdf_robot(path))
 
+    # ----------------------------------------------------------------------- argument checks
+    def check_vector(self, name: str, value, unit: str = "rad") -> np.ndarray:
+        """``value`` as a float array of shape (n,), finite; else :class:`ConfigError` naming
+        the argument, its shape and what is allowed (Pinocchio would fail in C++ or, for a
+        non-finite value, return NaN silently)."""
+        try:
+            a = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise ConfigError(None, name, value, f"expected {self.n} numbers [{unit}], one per "
+                                                 f"joint of {self.name}") from None
+        if a.shape != (self.n,):
+            raise ConfigError(None, name, value, f"has shape {a.shape}: expected ({self.n},), "
+                                                 f"one value [{unit}] per joint of {self.name} "
+                                                 f"({', '.join(self.joint_names)})")
+        if not np.isfinite(a).all():
+            raise ConfigError(None, name, value, f"every value must be finite [{unit}]")
+        return a
+
     # ---------------------------------------------------------------------------- dynamics
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
-        """M(q) (n, n) [kg m^2], symmetric, rotors included (CRBA on the reduced model)."""
+        """M(q) (n, n) [kg m^2], symmetric, rotors included (CRBA on the reduced model);
+        ``q`` (n,) [rad]."""
         import pinocchio as pin  # noqa: PLC0415
 
-        M = pin.crba(self.model, self.data, np.asarray(q, dtype=float))
+        M = pin.crba(self.model, self.data, self.check_vector("q", q))
         return np.triu(M) + np.triu(M, 1).T
 
     def bias(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """h(q, qd) (n,) [N m]: Coriolis, centrifugal and gravity torques (link side)."""
+        """h(q, qd) (n,) [N m]: Coriolis, centrifugal and gravity torques (link side);
+        ``q`` (n,) [rad], ``qd`` (n,) [rad/s]."""
         import pinocchio as pin  # noqa: PLC0415
 
-        return pin.nonLinearEffects(self.model, self.data, np.asarray(q, float),
-                                    np.asarray(qd, float)).copy()
+        return pin.nonLinearEffects(self.model, self.data, self.check_vector("q", q),
+                                    self.check_vector("qd", qd, "rad/s")).copy()
 
     def coriolis_matrix(self, q, qd) -> np.ndarray:
         """C(q, qd) (n, n) with C qd + g = h and M_dot - 2 C skew-symmetric.
@@ -164,10 +185,15 @@ class RobotModel:
     def forward_dynamics(self, q, qd, tau_joint) -> np.ndarray:
         """qdd (n,) [rad/s^2] from joint-side generalized forces ``tau_joint`` (n,) [N m]."""
         M = self.mass_matrix(q)
-        return np.linalg.solve(M, np.asarray(tau_joint, float) - self.bias(q, qd))
+        return np.linalg.solve(M, self.check_vector("tau_joint", tau_joint, "N m")
+                               - self.bias(q, qd))
 
     def expand(self, q, qd, qdd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The expanded model's (q, v, a) at the constrained motion: rotors at gamma times."""
+        """The expanded model's (q, v, a) at the constrained motion: rotors at gamma times.
+        ``q`` [rad], ``qd`` [rad/s], ``qdd`` [rad/s^2], each (n,)."""
+        q = self.check_vector("q", q)
+        qd = self.check_vector("qd", qd, "rad/s")
+        qdd = self.check_vector("qdd", qdd, "rad/s^2")
         qf = np.zeros(self.model_full.nq)
         vf = np.zeros(self.model_full.nv)
         af = np.zeros(self.model_full.nv)
@@ -201,7 +227,8 @@ class RobotModel:
         From eq. (3): tau = I_m (rotor axial acceleration) + f + tau_s / gamma.
         """
         full = self._rnea_full(q, qd, qdd)
-        return full[self._rotor_v] + np.asarray(friction) + full[self._link_v] / self.gear
+        return (full[self._rotor_v] + self.check_vector("friction", friction, "N m")
+                + full[self._link_v] / self.gear)
 
     def rotor_equation_residual(self, q, qd, qdd, tau, friction, coupling_dot, coupling_triple):
         """Residual (n,) [N m] of eq. (3) written with the coupling terms, at a motion of the plant.

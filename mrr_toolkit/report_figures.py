@@ -169,14 +169,26 @@ def configuration_sketch(robot, q) -> str:
 
 
 # ------------------------------------------------------------------------------ verification
+def tracking_height(n: int) -> float:
+    """Height [in] of the tracking panel of ``n`` joints."""
+    return 1.55 * _grid(n)[0] + 0.5
+
+
 @with_rc
 def tracking_figure(t, e, names, bounds, transient: float = 0.0, envelopes=None) -> str:
     """Tracking error e_i(t) of every joint (Fig. 2) with its certified envelope +-E_i(t)
     (``envelopes``: per joint (t [s], E [rad]) or None), else its predicted bound +-|e|."""
+    fig = _figure(7.6, tracking_height(len(names)))
+    draw_tracking(fig, t, e, names, bounds, transient, envelopes)
+    return _svg(fig, "tracking")
+
+
+def draw_tracking(fig, t, e, names, bounds, transient: float = 0.0, envelopes=None) -> None:
+    """Draw :func:`tracking_figure` into ``fig`` (a Matplotlib Figure or SubFigure):
+    ``t`` (N,) [s], ``e`` (N, n) [rad], ``bounds`` (n,) [rad]."""
     finite = [b for b in bounds if np.isfinite(b)]
     scale, unit = _scale(finite + [float(np.max(np.abs(e)))] if len(e) else finite or [1.0])
     rows, cols = _grid(len(names))
-    fig = _figure(7.6, 1.55 * rows + 0.5)
     axes = fig.subplots(rows, cols, sharex=True, squeeze=False)
     for i, name in enumerate(names):
         ax = axes[i // cols][i % cols] if cols > 1 else axes[i][0]
@@ -209,13 +221,19 @@ def tracking_figure(t, e, names, bounds, transient: float = 0.0, envelopes=None)
         axes[-2][-1].xaxis.set_tick_params(labelbottom=True)
     handles, labels = axes[0][0].get_legend_handles_labels()
     fig.legend(handles[1:], labels[1:], loc="outside upper right", frameon=False)
-    return _svg(fig, "tracking")
 
 
 @with_rc
 def torque_figure(t, tau, names, limits, title: str, ylabel: str, name: str) -> str:
     """Torques (N, n) of every joint on one axes, each joint's limit as a thin dotted line."""
     fig = _figure(7.6, 2.8)
+    draw_torques(fig, t, tau, names, limits, title, ylabel)
+    return _svg(fig, name)
+
+
+def draw_torques(fig, t, tau, names, limits, title: str, ylabel: str) -> None:
+    """Draw :func:`torque_figure` into ``fig``: ``t`` (N,) [s], ``tau`` (N, n), ``limits`` (n,)
+    (each None or a limit in the unit of ``tau``)."""
     ax = fig.subplots()
     for i, joint in enumerate(names):
         tt, yy = envelope(t, tau[:, i])
@@ -230,13 +248,19 @@ def torque_figure(t, tau, names, limits, title: str, ylabel: str, name: str) -> 
     ax.set_title(title, loc="left")
     ax.margins(x=0)
     fig.legend(loc="outside right upper", frameon=False)
-    return _svg(fig, name)
 
 
 @with_rc
 def sensor_figure(t, tau_s, tau_s_meas, names) -> str:
     """True sensor torques tau_s,i(t) and the measurement error (measured - true)."""
     fig = _figure(7.6, 4.2)
+    draw_sensors(fig, t, tau_s, tau_s_meas, names)
+    return _svg(fig, "sensor")
+
+
+def draw_sensors(fig, t, tau_s, tau_s_meas, names) -> None:
+    """Draw :func:`sensor_figure` into ``fig``: ``t`` (N,) [s], true and measured sensor torques
+    ``tau_s``, ``tau_s_meas`` (N, n) [N m]."""
     top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=(2, 1))
     for i, joint in enumerate(names):
         tt, yy = envelope(t, tau_s[:, i])
@@ -250,7 +274,6 @@ def sensor_figure(t, tau_s, tau_s_meas, names) -> str:
     bottom.set_xlabel("t [s]")
     for ax in (top, bottom):
         ax.margins(x=0)
-    return _svg(fig, "sensor")
 
 
 # ------------------------------------------------------------------------------ sensor sweep
@@ -300,3 +323,51 @@ def sweep_figure(parameter: str, unit: str, values, t_runs, e_runs, joint: int, 
     handles, labels = right.get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside right upper", frameon=False, fontsize=7)
     return _svg(fig, f"sweep-{parameter}")
+
+
+# ------------------------------------------------------------------------- figures for Python
+@with_rc
+def run_figure(t, e, names, bounds, tau, motor_limits, tau_s, tau_s_meas, envelopes=None,
+               transient: float = 0.0, t_error=None):
+    """One Matplotlib Figure of a run (what ``SimResult.plot`` and ``Verdict.plot`` return):
+    the tracking error with its certified envelope (or predicted bound), the motor torques with
+    their limits and the sensor readings, stacked.
+
+    ``t`` (N,) [s] the control samples; ``e`` (M, n) [rad] the error at ``t_error`` (M,) [s]
+    (default: at ``t``); ``bounds`` (n,) [rad]; ``tau`` (N, n) [N m]; ``motor_limits`` (n,)
+    [N m]; ``tau_s``, ``tau_s_meas`` (N, n) [N m]; ``envelopes``: per joint (t [s], E [rad]).
+    """
+    heights = (tracking_height(len(names)), 2.8, 4.2)
+    fig = _figure(7.6, sum(heights))
+    top, middle, bottom = fig.subfigures(3, 1, height_ratios=heights)
+    draw_tracking(top, t if t_error is None else t_error, e, names, bounds, transient,
+                  envelopes)
+    draw_torques(middle, t, tau, names, motor_limits, "Motor torques", "tau [N m]")
+    draw_sensors(bottom, t, tau_s, tau_s_meas, names)
+    return fig
+
+
+@with_rc
+def envelope_figure(names, envelopes, bounds):
+    """The certified envelope E_i(t) [rad] of every joint (``envelopes``: per joint (t [s], E
+    [rad]), or None when there is no certificate) with its predicted bound max E_i (dashed),
+    as a Matplotlib Figure (what ``BoundsReport.plot`` returns)."""
+    fig = _figure(7.6, tracking_height(len(names)))
+    finite = [b for b in bounds if np.isfinite(b)]
+    scale, unit = _scale(finite or [1.0])
+    ax = fig.subplots()
+    for i, name in enumerate(names):
+        if envelopes is not None and envelopes[i] is not None:
+            te, E = envelope(*envelopes[i])
+            ax.plot(te, scale * np.abs(E), color=color(i), label=f"E of {name}")
+        if np.isfinite(bounds[i]):
+            ax.axhline(scale * bounds[i], color=color(i), linestyle="--", linewidth=0.8,
+                       label=f"bound of {name}" if envelopes is None else None)
+    ax.set_yscale("log")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(f"certified |e| bound [{unit}]")
+    ax.set_title("Certified error envelopes (dashed: predicted bound)" if envelopes is not None
+                 else "Predicted bounds (no certificate)", loc="left")
+    ax.margins(x=0)
+    fig.legend(loc="outside right upper", frameon=False)
+    return fig

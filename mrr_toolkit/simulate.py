@@ -55,6 +55,67 @@ class SimResult:
     e_plant: np.ndarray | None = None
     envelope: np.ndarray | None = None
 
+    def __repr__(self) -> str:
+        span = float(self.t[-1]) if len(self.t) else 0.0
+        return (f"<SimResult {self.robot}: {len(self.joint_names)} joints, {len(self.t)} samples "
+                f"over {span:g} s{', diverged' if self.diverged else ''}>")
+
+    def __str__(self) -> str:
+        """One row per joint: max |e|, rms e, max |qd|, max |tau|, max |tau_s|."""
+        return self._layout().text()
+
+    def _repr_html_(self) -> str:
+        return self._layout().html()
+
+    def _layout(self):
+        from .tables import Layout  # noqa: PLC0415
+
+        def top(a, i):
+            return float(np.max(np.abs(a[:, i]))) if len(a) else float("nan")
+
+        rows = tuple((name, f"{top(self.e, i):.3e}",
+                      f"{float(np.sqrt(np.mean(self.e[:, i] ** 2))) if len(self.e) else 0:.3e}",
+                      f"{top(self.qd, i):.4g}", f"{top(self.tau, i):.4g}",
+                      f"{top(self.tau_s, i):.4g}") for i, name in enumerate(self.joint_names))
+        span = float(self.t[-1]) if len(self.t) else 0.0
+        above = (f"run of {self.robot}: {len(self.t)} control samples over {span:g} s, "
+                 f"{self.wall_time:.2f} s wall",)
+        below = () if self.diverged is None else (
+            f"diverged at t = {self.diverged[0]:.3f} s on joint {self.diverged[1]}: "
+            f"{self.diverged[2]}",)
+        return Layout(above, ("joint", "max|e|[rad]", "rms e[rad]", "|qd|max[rad/s]",
+                              "|tau|max[N m]", "|tau_s|max[N m]"), rows, below)
+
+    def plot(self, bounds=None, motor_limits=None, transient: float = 0.0):
+        """A Matplotlib Figure of the run: tracking error e [rad] with its certified envelope,
+        motor torques [N m], sensor readings (true and measured - true) [N m].
+
+        ``bounds``: the :class:`~mrr_toolkit.bounds.BoundsReport` the controllers were designed
+        with; with a certificate, the error is drawn at every plant step against the envelope
+        E_i(t) at t = k / (rate * substeps). Without it, the envelope the run carries (at the
+        control samples) is drawn, if any. ``motor_limits`` (n,) [N m]: dotted limit lines.
+        """
+        from .report_figures import run_figure  # noqa: PLC0415
+
+        n = len(self.joint_names)
+        envelopes = bounds.envelopes() if bounds is not None else None
+        e, t_error = self.e, None
+        if envelopes is not None and self.e_plant is not None:
+            cert = bounds.certificate
+            e = self.e_plant
+            t_error = np.arange(e.shape[0]) / (cert.rate * cert.substeps)
+        elif self.envelope is not None:
+            envelopes = [(self.t, self.envelope[:, i]) for i in range(n)]
+        if bounds is not None:
+            limits = [j.predicted_bound for j in bounds.joints]
+        elif self.envelope is not None and len(self.envelope):
+            limits = list(np.max(self.envelope, axis=0))
+        else:
+            limits = [float("nan")] * n
+        return run_figure(self.t, e, self.joint_names, limits, self.tau,
+                          motor_limits if motor_limits is not None else [None] * n,
+                          self.tau_s, self.tau_s_meas, envelopes, transient, t_error)
+
 
 @njit(cache=True)
 def _expand(X, IDX, qf, vf, af):

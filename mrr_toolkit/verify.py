@@ -170,10 +170,37 @@ class Verdict:
     samples: int = 0
     sim_time_s: float = 0.0
     status: str = ""
+    run: SimResult | None = dataclasses.field(default=None, repr=False, compare=False)
+    bounds: BoundsReport | None = dataclasses.field(default=None, repr=False, compare=False)
 
     def __post_init__(self):
         if not self.status:
             object.__setattr__(self, "status", "pass" if self.passed else "fail")
+
+    def __str__(self) -> str:
+        """The table ``mrr-config verify`` prints."""
+        from .tables import format_verdict  # noqa: PLC0415
+
+        return format_verdict(self)
+
+    def __repr__(self) -> str:
+        return (f"<Verdict {self.robot}: {self.status}, {len(self.joints)} joints, "
+                f"{self.samples} samples, {len(self.reasons)} reasons>")
+
+    def _repr_html_(self) -> str:
+        from .tables import verdict_layout  # noqa: PLC0415
+
+        return verdict_layout(self).html()
+
+    def plot(self):
+        """A Matplotlib Figure of the nominal run: tracking error [rad] at every plant step with
+        its certified envelope, motor torques with their limits [N m], sensor readings [N m]
+        (see :meth:`SimResult.plot`)."""
+        if self.run is None:
+            raise ValueError("this verdict carries no run to plot (verdicts from "
+                             "mrr_toolkit.verify() carry the nominal run)")
+        return self.run.plot(self.bounds, [j.motor_torque_limit for j in self.joints],
+                             float(self.scenario.get("transient", 0.0)))
 
     def as_dict(self) -> dict:
         return {"robot": self.robot, "verdict": self.status,
@@ -344,5 +371,5 @@ def verify(s: Scenario, samples: int = 0, progress=None, workers: int | None = N
         reasons = reasons or ["no certificate covers this run"]
     verdict = Verdict(setup.robot.name, status == "pass", tuple(reasons), tuple(worst),
                       {**s.summary(), "plant": plant}, time.perf_counter() - start, samples,
-                      sim_s * (1 + samples), status)
+                      sim_s * (1 + samples), status, run, setup.bounds)
     return verdict, setup, run

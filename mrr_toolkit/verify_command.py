@@ -9,9 +9,9 @@ from pathlib import Path
 from .errors import ConfigError, LimitError
 from .files import json_text
 from .limits import DRAWS_MAX
-from .scenario import load_scenario
 from .simulate import SimResult
-from .tables import text_table
+from .tables import format_verdict  # noqa: F401 - the table of this command
+from .api import scenario_for
 from .verify import Verdict, verify
 
 #: Command-line options that override scenario fields, by (option dest, scenario key).
@@ -136,7 +136,7 @@ def verify_command(config, catalog, args) -> tuple[Verdict, SimResult]:
             from .report import declare_report_dir  # noqa: PLC0415
 
             report_slot = declare_report_dir(outputs, "--report", args.report)
-        scenario = load_scenario(config, overrides_from(args), catalog)
+        scenario = scenario_for(config, catalog=catalog, overrides=overrides_from(args))
         bar = None
         if sys.stderr.isatty():
             from tqdm import tqdm  # noqa: PLC0415
@@ -150,8 +150,8 @@ def verify_command(config, catalog, args) -> tuple[Verdict, SimResult]:
                 bar.refresh()
 
         try:
-            verdict, setup, run = verify(scenario, samples=args.samples, progress=progress,
-                                         plant=_plant(args.plant))
+            verdict, _, run = verify(scenario, samples=args.samples, progress=progress,
+                                     plant=_plant(args.plant))
         finally:
             if bar is not None:
                 bar.close()
@@ -168,26 +168,6 @@ def verify_command(config, catalog, args) -> tuple[Verdict, SimResult]:
                            overrides_from(args), outputs=outputs, slot=report_slot)
         outputs.commit()
     return verdict, run
-
-
-def format_verdict(v: Verdict) -> str:
-    head = ("joint", "max|e|[rad]", "bound[rad]", "rms e[rad]", "|qd|max", "bound", "|qdd|max",
-            "bound", "|tau|max[N m]", "limit", "|tau_s|max", "FS")
-    rows = [(j.name, f"{j.max_abs_error:.3e}", f"{j.predicted_bound:.3e}", f"{j.rms_error:.3e}",
-             f"{j.max_velocity:.4g}", f"{j.vel_bound:.4g}", f"{j.max_acceleration:.4g}",
-             f"{j.accel_bound:.4g}", f"{j.max_motor_torque:.4g}", f"{j.motor_torque_limit:g}",
-             f"{j.max_sensor_torque:.4g}", f"{j.sensor_full_scale:g}") for j in v.joints]
-    s = v.scenario
-    lines = [f"robot {v.robot}: {s['duration']:g} s at {s['rate']:g} Hz, controller "
-             f"{s['variant']}, gains {s['preset']}"
-             + (f", worst of the nominal run and {v.samples} drawn samples" if v.samples else "")]
-    lines += text_table(head, rows)
-    label = {"pass": "PASS", "fail": "FAIL", "not-certified": "NOT CERTIFIED"}.get(
-        verdict_status(v), "FAIL")
-    lines.append(f"verdict: {label}  ({v.wall_time_s:.2f} s wall for "
-                 f"{v.sim_time_s:g} simulated s)")
-    lines += [f"  - {r}" for r in v.reasons]
-    return "\n".join(lines) + "\n"
 
 
 def view_run(config, catalog, run: SimResult, saved: str | None, no_open: bool,
