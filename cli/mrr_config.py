@@ -39,14 +39,18 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _int_option(text: str) -> int:
-    """An integer option; refuses more than 30 digits before converting (no huge ints)."""
-    text = text.strip()
-    if len(text) > 30:
-        raise argparse.ArgumentTypeError("not a plausible integer (more than 30 digits)")
-    try:
-        return int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"invalid integer: {text!r}") from None
+    from mrr_toolkit.cli_args import int_option  # noqa: PLC0415
+
+    return int_option(text)
+
+
+def _add_quiet(p: argparse.ArgumentParser, top: bool = False) -> None:
+    # On the program and on every command (``mrr-config -q verify`` or ``mrr-config verify -q``);
+    # a command's own default is SUPPRESS so that it does not undo the program's.
+    p.add_argument("-q", "--quiet", action="store_true",
+                   default=False if top else argparse.SUPPRESS,
+                   help="no progress bar, no table, no status line: only the exit code, the "
+                        "files asked for and data asked on standard output (JSON, URDF)")
 
 
 def _add_limits(p: argparse.ArgumentParser, steps: bool) -> None:
@@ -77,7 +81,9 @@ def build_parser() -> argparse.ArgumentParser:
                     "into a URDF, derive uncertainty bounds and robust gains, verify the "
                     "distributed controller.",
         epilog=EXIT_CODES_HELP)
-    parser.add_argument("--version", action="store_true", help="print the version and exit")
+    parser.add_argument("-V", "--version", action="store_true",
+                        help="print the version and exit")
+    _add_quiet(parser, top=True)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
     p = sub.add_parser("build", help="compose a configuration into one URDF",
@@ -128,7 +134,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "robot reproduces the paper's section 4.",
                        epilog=EXIT_CODES_HELP)
     _add_config(p)
-    from mrr_toolkit.verify_command import add_verify_arguments
+    from mrr_toolkit.cli_args import add_verify_arguments  # the standard library only
 
     add_verify_arguments(p)
     _add_limits(p, steps=True)
@@ -159,7 +165,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "axis and rotor axis drawn; play a saved run; export one "
                                    "self-contained HTML page.")
     _add_config(p)
-    from mrr_toolkit.view import add_view_arguments
+    from mrr_toolkit.cli_args import add_view_arguments
 
     add_view_arguments(p)
     _add_limits(p, steps=False)
@@ -173,6 +179,8 @@ def build_parser() -> argparse.ArgumentParser:
     from mrr_toolkit.export_command import add_export_arguments
 
     add_export_arguments(p)
+    for command in sub.choices.values():
+        _add_quiet(command)
     return parser
 
 
@@ -206,10 +214,12 @@ def _cmd_bounds(args) -> int:
     report = bounds_command(args.config, args.catalog, args.preset, args.target_error, args.rate,
                             args.json, args.duration)
     table = sys.stderr if args.json == "-" else sys.stdout  # stdout holds the JSON
-    table.write(format_bounds_table(report))
+    if not args.quiet:
+        table.write(format_bounds_table(report))
     if not report.certified:
         reasons = report.certificate.reasons if report.certificate is not None else ()
-        table.write("certificate: NONE" + "".join(f"\n  - {r}" for r in reasons) + "\n")
+        if not args.quiet:
+            table.write("certificate: NONE" + "".join(f"\n  - {r}" for r in reasons) + "\n")
         return EXIT_UNCERTIFIED
     return EXIT_OK
 
@@ -220,7 +230,8 @@ def _cmd_verify(args) -> int:
 
     verdict, run = verify_command(args.config, args.catalog, args)
     table = sys.stderr if "-" in (args.json, args.save) else sys.stdout
-    table.write(format_verdict(verdict))
+    if not args.quiet:
+        table.write(format_verdict(verdict))
     if args.view:
         from mrr_toolkit.verify_command import view_run
 
@@ -238,10 +249,11 @@ def _cmd_report(args) -> int:
     check_draws(args.samples)
     overrides = {} if args.duration is None else {"duration": args.duration}
     verdict = report_command(args.config, args.catalog, args.output, args.samples,
-                             args.sensor_sweep, overrides)
-    sys.stdout.write(format_verdict(verdict))
-    html = os.path.join(args.output, "report.html")
-    sys.stdout.write(f"report: {html} (and report.md, report.json beside it)\n")
+                             args.sensor_sweep, overrides, quiet=args.quiet)
+    if not args.quiet:
+        sys.stdout.write(format_verdict(verdict))
+        html = os.path.join(args.output, "report.html")
+        sys.stdout.write(f"report: {html} (and report.md, report.json beside it)\n")
     return _EXIT_OF_STATUS.get(verdict_status(verdict), EXIT_FAILED)
 
 

@@ -577,13 +577,13 @@ def write_report(report: Report, out_dir: Path | str, inputs=()) -> list[Path]:
 
 def report_command(config: str | None, catalog: str | None, out_dir: str, samples: int = 0,
                    sensor_sweep: bool = False, overrides: dict | None = None,
-                   outputs: Outputs | None = None, slot=None) -> Verdict:
+                   outputs: Outputs | None = None, slot=None, quiet: bool = False) -> Verdict:
     """``mrr-config report``: build the report and write it into ``out_dir``; returns the verdict.
 
     Bad input (an output that is a file, a missing parent folder, a bad configuration) raises
     :class:`MRRError` before anything is written. With ``outputs`` and its declared ``slot``, the
     files are only handed to it (the caller commits them together with its other outputs). A
-    progress bar goes to stderr when it is a terminal.
+    progress bar goes to stderr when it is a terminal, unless ``quiet``.
     """
     from .resources import resolve_config  # noqa: PLC0415
 
@@ -592,7 +592,7 @@ def report_command(config: str | None, catalog: str | None, out_dir: str, sample
         outputs = Outputs([resolve_config(config), catalog])
         slot = declare_report_dir(outputs, "-o", out_dir)
     bar = None
-    if sys.stderr.isatty():
+    if sys.stderr.isatty() and not quiet:
         from tqdm import tqdm  # noqa: PLC0415
 
         bar = tqdm(total=100, desc="report", unit="%", leave=False, file=sys.stderr,

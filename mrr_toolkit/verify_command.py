@@ -14,47 +14,7 @@ from .tables import format_verdict  # noqa: F401 - the table of this command
 from .api import scenario_for
 from .verify import Verdict, verify
 
-#: Command-line options that override scenario fields, by (option dest, scenario key).
-SENSOR_OPTIONS = ("ripple", "nonlinearity", "delay", "noise", "resolution")
-
-
-def add_verify_arguments(p) -> None:
-    p.add_argument("--json", default=None, metavar="FILE", help="write the verdict as JSON")
-    p.add_argument("--save", default=None, metavar="RUN.npz",
-                   help="save the nominal run (t, q, e, qd, q_d, tau, tau_s, tau_s_meas)")
-    p.add_argument("--samples", type=int, default=0, metavar="N",
-                   help="also run N times with true friction drawn within the datasheet ranges "
-                        "(seeded, over the cores); report the worst case")
-    p.add_argument("--duration", type=float, default=None, metavar="S", help="[s]")
-    p.add_argument("--rate", type=float, default=None, metavar="HZ", help="control rate [Hz]")
-    p.add_argument("--substeps", type=int, default=None, metavar="K",
-                   help="plant steps per control sample")
-    p.add_argument("--variant", choices=("paper", "no-sensor", "pd"), default=None,
-                   help="controller: paper (default), no-sensor (no tau_s feedback), pd")
-    p.add_argument("--preset", choices=("paper", "auto"), default=None, help="gains")
-    p.add_argument("--target-error", type=float, default=None, metavar="E",
-                   help="wanted bound on |e| [rad] for auto gains")
-    for name in SENSOR_OPTIONS:
-        unit = {"ripple": "fraction", "nonlinearity": "fraction of full scale", "delay": "s",
-                "noise": "N m, std", "resolution": "N m"}[name]
-        p.add_argument(f"--sensor-{name}", type=float, default=None, metavar="X",
-                       help=f"every module's torque sensor {name} [{unit}]")
-    p.add_argument("--ripple-mode", choices=("reading", "full_scale"), default=None,
-                   help="ripple amplitude as a fraction of the reading or of full scale")
-    p.add_argument("--friction-scale", type=float, default=None, metavar="X",
-                   help="scale the true friction's variation around each datasheet range's "
-                        "middle (1 = the datasheet; 3 = three times its range)")
-    p.add_argument("--seed", type=int, default=None)
-    p.add_argument("--plant", choices=("pinocchio", "mujoco"), default="pinocchio",
-                   help="the engine of the runs: pinocchio (the exact plant the certificate "
-                        "models, default) or mujoco (the exported MJCF, a second engine; needs "
-                        "the mujoco extra)")
-    p.add_argument("--report", default=None, metavar="DIR",
-                   help="also write the bound report of this scenario into DIR (as "
-                        "`mrr-config report`)")
-    p.add_argument("--view", action="store_true", help="open the Meshcat view of the run")
-    p.add_argument("--no-open", action="store_true", help="with --view: print the URL only")
-    p.add_argument("--port", type=int, default=None, help="with --view: web port")
+from .cli_args import SENSOR_OPTIONS, add_verify_arguments  # noqa: F401 - the options
 
 
 def _plant(name: str) -> str:
@@ -138,7 +98,7 @@ def verify_command(config, catalog, args) -> tuple[Verdict, SimResult]:
             report_slot = declare_report_dir(outputs, "--report", args.report)
         scenario = scenario_for(config, catalog=catalog, overrides=overrides_from(args))
         bar = None
-        if sys.stderr.isatty():
+        if sys.stderr.isatty() and not getattr(args, "quiet", False):
             from tqdm import tqdm  # noqa: PLC0415
 
             bar = tqdm(total=int(scenario.duration * scenario.rate) + 1, unit="sample",
@@ -165,7 +125,8 @@ def verify_command(config, catalog, args) -> tuple[Verdict, SimResult]:
             # The report runs the scenario again (with its own reconfiguration and figures); the
             # simulation is deterministic, so its verdict is this one.
             report_command(config, catalog, args.report, args.samples, False,
-                           overrides_from(args), outputs=outputs, slot=report_slot)
+                           overrides_from(args), outputs=outputs, slot=report_slot,
+                           quiet=getattr(args, "quiet", False))
         outputs.commit()
     return verdict, run
 

@@ -75,12 +75,10 @@ from pathlib import Path
 
 import numpy as np
 
+from .cli_args import DEFAULT_PORT, HOST, add_view_arguments  # noqa: F401 - the options
 from .errors import ConfigError, InputFileError, MRRError
 from .files import Outputs, write_atomic_bytes
 from .limits import PORT_MAX, PORT_MIN, RUN_BYTES_MAX, current, human_bytes
-
-HOST = "127.0.0.1"
-DEFAULT_PORT = 7000  # Meshcat's own default web port; the first free one from here is used
 PORT_TRIES = 100
 DEFAULT_EXAGGERATION = 10.0
 DEFAULT_FPS = 30.0
@@ -1096,19 +1094,6 @@ def check_port(port: int | None) -> None:
 
 
 # ------------------------------------------------------------------------------------------- CLI
-def add_view_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add ``--run RUN.npz --export FILE.html --no-open --port P`` to ``mrr-config view``."""
-    parser.add_argument("--run", default=None, metavar="RUN.npz",
-                        help="play a saved run (npz with robot, joint_names, t [s], q [rad], "
-                             "optional e [rad]); links are coloured by tracking error e")
-    parser.add_argument("--export", default=None, metavar="FILE.html",
-                        help="write one self-contained HTML page (plays offline) and exit")
-    parser.add_argument("--no-open", action="store_true",
-                        help="do not open a web browser; just print the URL")
-    parser.add_argument("--port", type=int, default=None, metavar="P",
-                        help=f"web port on {HOST} (default: first free from {DEFAULT_PORT})")
-
-
 def _has_display() -> bool:
     if sys.platform in ("darwin", "win32"):
         return True

@@ -1,0 +1,117 @@
+"""Benchmark: how fast the command line answers, and how well ``verify --samples`` scales.
+
+1. ``mrr-config --help`` against a bare ``python -c pass``, both as fresh processes, paired (one of
+   each per round, in alternating order, so that a busy machine slows both alike) over several
+   rounds; the ratio is the median of the per-round ratios (target: at most 5). The import time
+   of ``import mrr_toolkit`` is measured the same way.
+2. ``verify --samples N`` with 1 and with 2 worker processes, in this process (kernels compiled
+   and loaded first): the wall time of the drawn samples is that of ``verify`` with N samples
+   less that of ``verify`` with none (the nominal run and its certificate, which are serial), so
+   ``speedup_samples`` = (T1(N) - T(0)) / (T2(N) - T(0)) is the scaling of the parallel part
+   (target: at least 1.8 on 2 cores); ``speedup_total`` is that of the whole command.
+
+Prints a table and, as its last line, JSON: {"help_ratio", "help_s", "python_s",
+"import_ratio", "samples", "speedup_samples", "speedup_total", "cpu_count", ...}.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+
+def _wall(argv: list[str]) -> float:
+    t0 = time.perf_counter()
+    subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True)
+    return time.perf_counter() - t0
+
+
+def paired_ratio(command: list[str], baseline: list[str], rounds: int) -> tuple[float, float, float]:
+    """(median ratio, median command wall [s], median baseline wall [s]) over ``rounds``."""
+    _wall(command), _wall(baseline)  # warm the file cache
+    ratios, a, b = [], [], []
+    for k in range(rounds):
+        if k % 2:
+            tb, ta = _wall(baseline), _wall(command)
+        else:
+            ta, tb = _wall(command), _wall(baseline)
+        ratios.append(ta / tb)
+        a.append(ta)
+        b.append(tb)
+    return statistics.median(ratios), statistics.median(a), statistics.median(b)
+
+
+def mrr_config_command() -> list[str]:
+    """The installed console script beside this Python, else the module through this Python."""
+    exe = Path(sys.executable).with_name("mrr-config")
+    if exe.is_file():
+        return [str(exe)]
+    found = shutil.which("mrr-config")
+    if found:
+        return [found]
+    return [sys.executable, "-c", "import sys, mrr_config; sys.exit(mrr_config.main())"]
+
+
+def samples_speedup(samples: int, duration: float | None, repeat: int) -> dict:
+    """Wall times [s] of verify with 0 samples, N samples on 1 worker and on 2 workers (best of
+    ``repeat``), and the speed-ups."""
+    from mrr_toolkit.scenario import load_scenario  # noqa: PLC0415
+    from mrr_toolkit.verify import verify  # noqa: PLC0415
+
+    s = load_scenario(None, {"duration": duration})
+    verify(s, samples=0)  # compile / load every kernel, warm the caches
+
+    def best(**kw) -> float:
+        times = []
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            verify(s, **kw)
+            times.append(time.perf_counter() - t0)
+        return min(times)
+
+    t0 = best(samples=0)
+    t1 = best(samples=samples, workers=1)
+    t2 = best(samples=samples, workers=2)
+    return {"samples": samples, "duration_s": s.duration, "verify_0_s": t0,
+            "verify_1_worker_s": t1, "verify_2_workers_s": t2,
+            "speedup_samples": (t1 - t0) / max(t2 - t0, 1e-9), "speedup_total": t1 / t2}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--rounds", type=int, default=15, help="paired rounds of --help")
+    parser.add_argument("--samples", type=int, default=8, help="drawn samples of verify")
+    parser.add_argument("--duration", type=float, default=None,
+                        help="simulated time of each run [s] (default: the scenario's, 18 s)")
+    parser.add_argument("--repeat", type=int, default=2, help="best of this many verify calls")
+    args = parser.parse_args(argv)
+
+    python = [sys.executable, "-c", "pass"]
+    help_ratio, help_s, python_s = paired_ratio([*mrr_config_command(), "--help"], python,
+                                                args.rounds)
+    import_ratio, import_s, _ = paired_ratio([sys.executable, "-c", "import mrr_toolkit"],
+                                             python, args.rounds)
+    scaling = samples_speedup(args.samples, args.duration, args.repeat)
+    result = {"help_ratio": help_ratio, "help_s": help_s, "python_s": python_s,
+              "import_ratio": import_ratio, "import_s": import_s, **scaling,
+              "cpu_count": os.cpu_count()}
+    print(f"mrr-config --help   {help_s * 1e3:7.1f} ms = {help_ratio:.2f} x python -c pass "
+          f"({python_s * 1e3:.1f} ms; target <= 5)")
+    print(f"import mrr_toolkit  {import_s * 1e3:7.1f} ms = {import_ratio:.2f} x python -c pass")
+    print(f"verify, {scaling['duration_s']:g} s: no samples {scaling['verify_0_s']:.2f} s; "
+          f"{args.samples} samples on 1 worker {scaling['verify_1_worker_s']:.2f} s, on 2 "
+          f"{scaling['verify_2_workers_s']:.2f} s: samples x{scaling['speedup_samples']:.2f} "
+          f"(target >= 1.8), whole command x{scaling['speedup_total']:.2f}")
+    print(json.dumps(result))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
