@@ -2,69 +2,57 @@
 
 The ultimate bound of :mod:`bounds` is the paper's continuous-time Lyapunov argument. The loop
 that runs is sampled: every module controller computes its torque at t_k = k T from its own
-readings and holds it for T (zero-order hold). This module bounds |e|, |e_dot| and |e_ddot| of
-that loop at every plant step, as functions of time, from the datasheets alone.
+readings and holds it for T (zero-order hold) while the plant takes ``substeps`` steps of
+constant acceleration. This module bounds |e|, |e_dot| and |e_ddot| of that loop at every plant
+step, as functions of time, from the datasheets alone.
 
-Derivation (joint i; M = I_mi gamma_i; all torques motor side). Eq. (3) holds exactly for the
-plant, ``M qdd + f + c + tau_s / gamma = tau`` with c the coupling of eq. (19)+(23). The
-controller holds ``tau_k = M a_k + m_k / gamma + hat f(qd_k) + u_k + v_k`` (m_k the sensor
-reading, u_k the robust terms, v_k the adaptive terms). With a_k = qdd_d(t_k) - 2 lambda
-e_dot_k - lambda^2 e_k, for t in [t_k, t_k + T)::
+**The loop.** Eq. (3) holds exactly for the plant, ``M qdd + f + c + tau_s / gamma = tau`` (M =
+I_mi gamma_i, motor side). The controller holds ``tau_k = M a_k + m_k / gamma + hat f(qd_k) +
+u_k + v_k`` (m_k the sensor reading, u_k the robust and v_k the adaptive terms), a_k = qdd_d(t_k)
+- 2 lambda e_dot_k - lambda^2 e_k. The sensor torque carries the joint's own load, ``tau_s =
+S_ii(q) qdd_i + rho``, and the reading is of an earlier instant t_r (the last plant step before
+the sample, or ``delay`` earlier). With mu = S_ii / gamma taken constant (mu0) on segments of
+the run where it varies by at most ``SEGMENT_TOLERANCE`` (M + mu), for t in [t_k, t_k + T)::
 
-    e_ddot(t) = lambda^2 e_k - (2 lambda + kappa_k) r_k + w(t),     r = e_dot + lambda e
-    w(t) = qdd_d(t_k) - qdd_d(t) + (hat f(qd_k) - f(t) - c(t) + (m_k - tau_s(t)) / gamma + v_k) / M
+    e_ddot(t) = beta (-2 lambda e_dot_k - lambda^2 e_k) + alpha e_ddot(t_r) + w(t)
+    beta = M / (M + mu0),   alpha = mu0 / (M + mu0)   (alpha = 0: variants without the reading)
 
-Every robust term is ``-rho w sat(w r_k / eps)``, so ``u_k = -kappa_k M r_k`` with ``0 <=
-kappa_k <= Kbar = sum rho w^2 / (eps M)``: the robust terms act as a time-varying gain in a known
-sector, and are not counted as a disturbance. Integrating the double integrator over s in
-[0, T] gives, with W a bound on |w| over the sample::
+exactly, with every other effect in w. Within a segment this is a linear sampled system, so
+|e| at every plant step is bounded by the l1 convolution of its exact impulse responses
+(:func:`_respond`, per substep of the disturbance) with a bound W(t) >= |w(t)|, plus the response
+to the state at the segment's start (taken as a box of the envelope there). That is the
+tightest bound a linear argument gives for |w| <= W; nothing assumes a small T.
 
-    |e(t_k + s)|     <= |1 - lambda s + lambda^2 s^2 / 2| E_k + max_kappa |s - (2 lambda + kappa) s^2 / 2| R_k
-                        + W s^2 / 2
-    |e_dot(t_k + s)| <= |lambda^2 s - lambda| E_k + max_kappa |1 - (2 lambda + kappa) s| R_k + W s
-    |r(t_k + s)|     <= lambda^3 s^2 / 2 E_k
-                        + max_kappa |1 - (lambda + kappa) s - lambda (2 lambda + kappa) s^2 / 2| R_k
-                        + W (s + lambda s^2 / 2)
+**The disturbance** W(t), time-resolved along the reference, per unit M + mu0:
 
-(each coefficient is affine in kappa, so its largest magnitude is at kappa = 0 or Kbar). This is
-a comparison system with non-negative coefficients: by induction, E_k >= |e_k| and R_k >= |r_k|
-at every sample, and the bounds hold at every plant step in between. It needs no small-T
-assumption; it fails to contract (and then certifies nothing) only when the gains are too high
-for the rate.
-
-The disturbance bound W(t) is time-resolved along the reference:
-
-* friction: |hat f(qd_k) - f(qd(t))| over the datasheet box, for qd_k and qd(t) in the window
+* friction: |hat f(qd_k) - f(qd(t))| over the datasheet box for qd_k and qd(t) in the window
   qd_d(t) +- |e_dot|bound (:func:`mrr_toolkit.friction.window_bounds`); this covers the constant
-  parameter error hat F - mid as well. Where the window holds 0 the joint may reverse or stick:
-  the sign of hat f(qd_k) may differ from that of the true friction, which can then be anything up
-  to the static limit (the pulse P). If moreover |e_ddot| < |qdd_d| throughout that window, the
-  joint's velocity is strictly monotone there: it crosses zero once, never sticks, and the pulse
-  acts within one sample only, whose position is unknown; its worst response is carried as a
-  separate state (the componentwise max over the possible positions). Otherwise the pulse is
-  counted in every sample of the window;
-* adaptive terms: |k int(w r)| <= min(projection bound, k T sum_j |w_j| R_j) (they are counted
-  as a disturbance, with what the envelope lets them have learnt);
+  parameter error hat F - mid. Where the window holds 0 the joint may reverse or stick: hat f
+  may have the old sign while the true friction is anything up to the static limit (the pulse
+  P). If |e_ddot| < |qdd_d| throughout that window the velocity is monotone there: it crosses
+  zero once and the pulse acts within one sample, at an unknown position (its worst response is
+  the max over the positions); otherwise the pulse counts in every sample of the window;
+* the robust and the adaptive terms as bounded inputs (their help is not credited): |u| <= sum
+  rho w min(1, w |r|bound / eps), |v| <= sum w min(projection bound, k T sum |w| |r|bound);
 * coupling of the lower joints: I_m (sum |z_mi^T z_j|max |qdd_j| + sum |z_mi^T (z_k x z_j)|max
-  |qd_k qd_j|) with the lower joints' own envelopes (|qdd_j| <= |qdd_d_j| + their e_ddot bound);
-* the torque sensor (variant ``paper``): nonlinearity, ripple, noise (the simulated noise is
-  Gaussian truncated at ``NOISE_SIGMAS``, so this is a bound), half a resolution step; and its
-  timing: the reading is tau_s of ``delay`` + up to one sample before t (the hold, interpolation,
-  and the acceleration before the sample), so ``|m_k - tau_s(t)|`` also holds the oscillation of
-  tau_s along the reference over that window, plus twice the deviation of tau_s from it caused by
-  the tracking errors of every joint (sensitivities of :func:`reference_sensor_profile`);
-  variants ``no-sensor`` and ``pd`` feed no reading back, so tau_s(t) / gamma is disturbance
-  whole (and ``pd`` has no robust or adaptive terms: kappa = 0);
-* the reference's own change within the sample, jerk_max T.
+  |qd_k qd_j|) with their envelopes;
+* the torque sensor (variant ``paper``): nonlinearity, ripple, noise (simulated as a Gaussian
+  truncated at ``NOISE_SIGMAS``, so this is a bound), half a resolution step; the reading's lag:
+  the change of rho along the reference over the reading window, the other joints' acceleration
+  changes since the reading (sensitivities of :func:`reference_sensor_profile`, their envelopes'
+  ``de_ddot``), the variation of S_ii within the segment; variants ``no-sensor`` and ``pd`` feed
+  no reading back, so tau_s(t) less mu0 qdd_d is disturbance whole;
+* the reference's own change within the sample.
 
-The disturbance at time t needs the state's windows, which need the envelope: the envelope is a
-fixed point. Passes start from zero assumptions, each pass bounds the run assuming the previous
-pass's envelopes times (1 + ``MARGIN``), and the certificate holds once a pass's envelopes lie
-within its assumptions at every sample: then no trajectory can leave them (at a first exit time
-the disturbance bounds still held up to that time, and they give a value strictly inside).
+**The fixed point.** W needs the envelopes (velocity windows, the lower joints' accelerations,
+the robust terms' |r|): passes start from zero assumptions and each assumes the previous pass's
+envelopes times (1 + ``MARGIN``). The certificate holds once a pass's envelopes lie within its
+assumptions at every sample, for every joint at once: then no trajectory can leave them (at a
+first exit time the disturbance bounds still held up to that time, and they give a value
+strictly inside). If no pass does, there is no certificate.
 
-What it still does not cover is stated in the certificate: actuator saturation (checked in the
-run), and the second-order remainder of tau_s's sensitivities (relative size |e|, 1e-4 here).
+Not covered: actuator saturation (checked in the run), and the second-order remainder of the
+sensor torque's sensitivities, evaluated along the reference with a margin (relative size |e|).
 """
 
 from __future__ import annotations
@@ -92,7 +80,7 @@ DIVERGED = 1.0
 NOISE_SIGMAS = 3.0
 _NL_SLOPE = 1.5 * math.sqrt(3.0)  # max |N(x)| / |x| of the cubic nonlinearity, times nl FS
 
-MODE_NONE, MODE_ONE_PULSE, MODE_PULSES = 0, 1, 2
+MODE_ONE_PULSE, MODE_PULSES = 1, 2  # how the stiction pulse counts in a reversal window
 
 
 @dataclass(frozen=True)
