@@ -22,7 +22,12 @@ Lyapunov, eq. (30)-(37) with the sensor term: ``V_dot <= -lambda M r^2 + |r| d +
 and |e| <= r_bar / lambda ultimately. The paper's set S divides by 2 lambda M instead of 4: its
 inequality gives 4, so the toolkit reports r_bar as above and gives the paper's value beside it.
 
-Property 2, as used for the joints above: with r_max = max(|r(0)|, r_bar), |e_dot| <= 2 r_max +
+That argument bounds V, not r, while the adaptive estimates learn, and it is for continuous time:
+it is reported as ``ultimate_bound``, not certified. With a ``duration`` the certificate is the
+envelope of :mod:`mrr_toolkit.envelope`: ``predicted_bound`` is its maximum over the run and the
+Property 2 bounds below are replaced by the envelope's.
+
+Property 2, as used for the joints above (and to size the robust terms): with r_max = max(|r(0)|, r_bar), |e_dot| <= 2 r_max +
 lambda |e(0)| and |r_dot| <= lambda r_max + (Delta + U) / M (Delta: everything that disturbs the
 loop, U: everything the compensators can add), so V_j = max|qd_d| + |e_dot|max and A_j = max|qdd_d|
 + |r_dot|max + lambda |e_dot|max. Nothing here depends on a joint above: adding a module on top
