@@ -11,7 +11,9 @@
    (target: at least 1.8 on 2 cores); ``speedup_total`` is that of the whole command.
 
 Prints a table and, as its last line, JSON: {"help_ratio", "help_s", "python_s",
-"import_ratio", "samples", "speedup_samples", "speedup_total", "cpu_count", ...}.
+"import_ratio", "samples", "speedup_samples", "speedup_total", "cpu_count",
+"load_average_1min", ...}: a load above the core count (other work on the machine) makes the
+2-worker figure meaningless, so it is printed beside it.
 """
 
 from __future__ import annotations
@@ -101,7 +103,7 @@ def main(argv: list[str] | None = None) -> int:
     scaling = samples_speedup(args.samples, args.duration, args.repeat)
     result = {"help_ratio": help_ratio, "help_s": help_s, "python_s": python_s,
               "import_ratio": import_ratio, "import_s": import_s, **scaling,
-              "cpu_count": os.cpu_count()}
+              "cpu_count": os.cpu_count(), "load_average_1min": os.getloadavg()[0]}
     print(f"mrr-config --help   {help_s * 1e3:7.1f} ms = {help_ratio:.2f} x python -c pass "
           f"({python_s * 1e3:.1f} ms; target <= 5)")
     print(f"import mrr_toolkit  {import_s * 1e3:7.1f} ms = {import_ratio:.2f} x python -c pass")

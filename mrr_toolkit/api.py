@@ -166,8 +166,8 @@ def verify_scenario(what: Scenario | RobotLike = None, samples: int = 0, *,
             ranges (seeded; over ``workers`` processes, default one per core); the verdict is the
             worst case.
         plant: ``pinocchio`` (the plant the certificate models) or ``mujoco`` (needs the extra).
-        progress: True for a progress bar on stderr, or a callable ``(done, total)`` in plant
-            control samples of all runs.
+        progress: True for a progress bar on stderr (counting runs, with an ETA), or a
+            callable ``(done, total)`` in control samples over every run.
 
     Returns:
         The :class:`~mrr_toolkit.verify.Verdict`, carrying the nominal run (``verdict.run``) and
@@ -189,9 +189,9 @@ def verify_scenario(what: Scenario | RobotLike = None, samples: int = 0, *,
     bar = None
     callback = progress if callable(progress) else None
     if progress is True:
-        from .progress import bar as make_bar  # noqa: PLC0415
+        from .progress import runs_bar  # noqa: PLC0415
 
-        bar = make_bar("verify", force=True)
+        bar = runs_bar("verify", int(round(s.duration * s.rate)) + 1, force=True)
         callback = bar.update_to
     try:
         verdict, _, _ = run_verify(s, samples=samples, progress=callback, workers=workers,

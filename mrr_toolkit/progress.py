@@ -1,39 +1,45 @@
 """Progress bars on stderr (tqdm): shown only on a terminal, never with ``--quiet``.
 
-One bar per command counts the whole of its work (every control sample of every run, the nominal
-one and the drawn samples) so that it moves to the end and its ETA means something.
+One bar per command counts the whole of its work, so that it moves to the end and its ETA means
+something: ``verify`` counts the runs (the nominal one and every drawn sample, in fractions of a
+run as their control samples advance), ``report`` the percent of its stages.
 """
 
 from __future__ import annotations
 
 import sys
 
+RUNS_FORMAT = ("{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.0f} runs "
+               "[{elapsed}<{remaining}]")
+
 
 class Bar:
-    """A tqdm bar driven by absolute counts: ``update_to(done, total)``."""
+    """A tqdm bar driven by absolute counts, ``update_to(done, total)``, shown divided by
+    ``per`` (e.g. the control samples of one run, to count runs)."""
 
-    def __init__(self, desc: str, unit: str):
+    def __init__(self, desc: str, per: float = 1.0, bar_format: str | None = RUNS_FORMAT):
         from tqdm import tqdm  # noqa: PLC0415
 
-        self._bar = tqdm(total=None, desc=desc, unit=unit, file=sys.stderr, leave=False,
-                         dynamic_ncols=True, unit_scale=True)
+        self.per = per
+        self._bar = tqdm(total=1, desc=desc, file=sys.stderr, leave=False, dynamic_ncols=True,
+                         bar_format=bar_format)
 
-    def update_to(self, done: int, total: int) -> None:
-        """Show ``done`` of ``total`` (the total may be learnt late, and may grow)."""
+    def update_to(self, done: float, total: float) -> None:
+        """Show ``done`` of ``total`` (in the caller's units; the total may change)."""
+        total = total / self.per
         if self._bar.total != total:
             self._bar.total = total
-        self._bar.n = min(done, total)
+        self._bar.n = min(done / self.per, total)
         self._bar.refresh()
-
-    def set_description(self, text: str) -> None:
-        self._bar.set_description_str(text, refresh=False)
 
     def close(self) -> None:
         self._bar.close()
 
 
-def bar(desc: str, unit: str = "step", quiet: bool = False, force: bool = False) -> Bar | None:
-    """A bar on stderr when it is a terminal (or ``force``), unless ``quiet``; else None."""
+def runs_bar(desc: str, steps_per_run: int, quiet: bool = False,
+             force: bool = False) -> Bar | None:
+    """A bar counting runs of ``steps_per_run`` control samples, on stderr when it is a terminal
+    (or ``force``), unless ``quiet``; else None."""
     if quiet or not (force or sys.stderr.isatty()):
         return None
-    return Bar(desc, unit)
+    return Bar(desc, float(steps_per_run))

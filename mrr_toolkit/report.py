@@ -461,9 +461,9 @@ def build_report(config_arg: str | None, catalog: str | None = None, samples: in
         if progress is not None:
             progress(stage, min(1.0, done[0] / total))
 
-    def sim_progress(k, steps):
+    def sim_progress(k, steps):  # control samples of every run, the drawn samples included
         if progress is not None:
-            progress("simulating", min(1.0, (done[0] + k / steps) / total))
+            progress("simulating", min(1.0, (done[0] + weights["verify"] * k / steps) / total))
 
     step("simulating", 0.0)
     verdict, setup, run = verify(s, samples=samples, progress=sim_progress)
@@ -596,7 +596,7 @@ def report_command(config: str | None, catalog: str | None, out_dir: str, sample
         from tqdm import tqdm  # noqa: PLC0415
 
         bar = tqdm(total=100, desc="report", unit="%", leave=False, file=sys.stderr,
-                   bar_format="{desc:<22} {percentage:3.0f}%|{bar}| {elapsed}")
+                   bar_format="{desc:<22} {percentage:3.0f}%|{bar}| {elapsed}<{remaining}")
 
     def progress(stage: str, fraction: float) -> None:
         if bar is not None:

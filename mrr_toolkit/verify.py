@@ -306,15 +306,82 @@ def draw_friction(setup: Setup, rng: np.random.Generator) -> tuple:
     return tuple(out)
 
 
-def _sample_worker(args):
-    scenario, seeds, plant = args
-    setup = prepare(scenario, plant=plant)
+#: A worker reports its progress after at least this fraction of a run [-].
+_REPORT_EVERY = 0.02
+_progress_queue = None  # in a worker process: where it reports (set by _init_worker)
+
+
+def _init_worker(queue) -> None:
+    global _progress_queue  # noqa: PLW0603 - one per worker process, set once at its start
+    _progress_queue = queue
+
+
+def _run_samples(setup: Setup, seeds, report=None) -> list:
+    """(joint checks, reasons) of one run per seed on ``setup``; ``report(steps)`` is called
+    with the control samples simulated so far (all runs of this call)."""
     out = []
-    for seed in seeds:
+    steps = int(round(setup.scenario.duration * setup.scenario.rate)) + 1
+    for n, seed in enumerate(seeds):
         friction = draw_friction(setup, np.random.default_rng(seed))
-        run = setup.run(friction=friction, seed=seed)
+        last = [0]
+
+        def tick(k, _steps, n=n, last=last):
+            if report is not None and k - last[0] >= _REPORT_EVERY * steps:
+                last[0] = k
+                report(n * steps + k)
+
+        run = setup.run(friction=friction, seed=seed, progress=tick)
         out.append(check_run(setup, run, friction))
+        if report is not None:
+            report((n + 1) * steps)
     return out
+
+
+def _sample_worker(args):
+    """One worker's share of the drawn samples: the setup is rebuilt once from the bounds the
+    parent derived (the certificate is not derived again), then every seed is run on it."""
+    scenario, bounds, seeds, plant, worker = args
+    robot = RobotModel.from_config(scenario.config)
+    setup = Setup(scenario, robot, bounds,
+                  DistributedController.design(robot.modules, bounds, scenario.variant),
+                  scenario_friction(scenario, robot), _sensor_models(scenario, robot), plant)
+    queue = _progress_queue
+    report = None if queue is None else (lambda done: queue.put((worker, done)))
+    return _run_samples(setup, seeds, report)
+
+
+def _samples_in_parallel(setup: Setup, seeds: list, workers: int, plant: str, progress) -> list:
+    """The runs of ``seeds`` over ``workers`` processes, one chunk each; in seed order.
+    ``progress(steps)`` is called from this process with the control samples simulated by all
+    workers so far."""
+    import multiprocessing  # noqa: PLC0415
+    import queue as queues  # noqa: PLC0415
+    from concurrent.futures import FIRST_COMPLETED, wait  # noqa: PLC0415
+
+    ctx = multiprocessing.get_context()
+    q = ctx.Queue() if progress is not None else None
+    chunks = [(setup.scenario, setup.bounds, seeds[w::workers], plant, w) for w in range(workers)]
+    done = [0] * workers
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker,
+                             initargs=(q,)) as pool:
+        futures = [pool.submit(_sample_worker, c) for c in chunks]
+        pending = set(futures)
+        while pending:
+            finished, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+            if q is not None:
+                while True:
+                    try:
+                        w, steps = q.get_nowait()
+                    except queues.Empty:
+                        break
+                    done[w] = max(done[w], steps)
+                progress(sum(done))
+        results = [f.result() for f in futures]
+    ordered = [None] * len(seeds)
+    for w, chunk in enumerate(results):
+        for k, result in enumerate(chunk):
+            ordered[w + k * workers] = result
+    return ordered
 
 
 def _merge(all_checks: list, all_reasons: list, n: int) -> tuple:
@@ -336,10 +403,27 @@ def verify(s: Scenario, samples: int = 0, progress=None, workers: int | None = N
            plant: str = "pinocchio"):
     """Simulate, check, and (with ``samples``) repeat over drawn friction; returns
     (Verdict, Setup, SimResult of the nominal run). ``plant``: ``pinocchio`` (the exact plant
-    the certificate models) or ``mujoco`` (the exported MJCF, a cross-check)."""
+    the certificate models) or ``mujoco`` (the exported MJCF, a cross-check).
+
+    ``progress(done, total)``: control samples simulated so far over every run (the nominal
+    one and the drawn samples), called as they advance and with ``done == total`` at the end.
+    The drawn samples run over ``workers`` processes (default: one per core, at most one per
+    sample), each given one chunk of the seeds: it rebuilds the model and controllers once from
+    the bounds derived here and runs its whole chunk. Sample k always has the seed
+    ``seed * 100003 + k``, whatever the number of workers.
+    """
     start = time.perf_counter()
     setup = prepare(s, plant=plant)
-    run = setup.run(progress=progress)
+    steps = int(round(s.duration * s.rate)) + 1
+    total = steps * (1 + samples)
+
+    def nominal(k, _steps):
+        if progress is not None:
+            progress(min(k, steps), total)
+
+    run = setup.run(progress=nominal)
+    if progress is not None:
+        progress(steps, total)
     checks, reasons = check_run(setup, run)
     cert = setup.bounds.certificate
     if cert is not None and cert.certified:
@@ -348,17 +432,22 @@ def verify(s: Scenario, samples: int = 0, progress=None, workers: int | None = N
     all_checks, all_reasons = [checks], [reasons]
     if samples > 0:
         seeds = [s.seed * 100003 + k + 1 for k in range(samples)]
-        workers = workers or min(os.cpu_count() or 1, samples)
-        chunks = [(s, seeds[w::workers], plant) for w in range(workers)]
-        if workers == 1:
-            results = [_sample_worker(chunks[0])]
+        workers = max(1, min(workers or os.cpu_count() or 1, samples))
+
+        def report(done):
+            if progress is not None:
+                progress(steps + min(done, steps * samples), total)
+
+        if workers == 1:  # in this process, on the setup made above
+            results = _run_samples(setup, seeds, report)
         else:
-            with ProcessPoolExecutor(max_workers=workers) as pool:
-                results = list(pool.map(_sample_worker, chunks))
-        for chunk in results:
-            for c, r in chunk:
-                all_checks.append(c)
-                all_reasons.append(r)
+            results = _samples_in_parallel(setup, seeds, workers, plant,
+                                           report if progress is not None else None)
+        for c, r in results:
+            all_checks.append(c)
+            all_reasons.append(r)
+        if progress is not None:
+            progress(total, total)
     worst, reasons = _merge(all_checks, all_reasons, setup.robot.n)
     sim_s = float(run.t[-1]) if len(run.t) else 0.0
     status = "fail" if reasons else "pass"

@@ -9,6 +9,7 @@ from pathlib import Path
 from .errors import ConfigError, LimitError
 from .files import json_text
 from .limits import DRAWS_MAX
+from .progress import runs_bar
 from .simulate import SimResult
 from .tables import format_verdict  # noqa: F401 - the table of this command
 from .api import scenario_for
@@ -97,18 +98,9 @@ def verify_command(config, catalog, args) -> tuple[Verdict, SimResult]:
 
             report_slot = declare_report_dir(outputs, "--report", args.report)
         scenario = scenario_for(config, catalog=catalog, overrides=overrides_from(args))
-        bar = None
-        if sys.stderr.isatty() and not getattr(args, "quiet", False):
-            from tqdm import tqdm  # noqa: PLC0415
-
-            bar = tqdm(total=int(scenario.duration * scenario.rate) + 1, unit="sample",
-                       desc="simulating", leave=False)
-
-        def progress(k, steps):
-            if bar is not None:
-                bar.n = k
-                bar.refresh()
-
+        bar = runs_bar("verify", int(round(scenario.duration * scenario.rate)) + 1,
+                       quiet=getattr(args, "quiet", False))
+        progress = None if bar is None else bar.update_to
         try:
             verdict, _, run = verify(scenario, samples=args.samples, progress=progress,
                                      plant=_plant(args.plant))

@@ -211,3 +211,24 @@ def test_the_wheel_ships_py_typed(tmp_path):
     (wheel,) = tmp_path.glob("mrr_toolkit-*.whl")
     names = zipfile.ZipFile(wheel).namelist()
     assert "mrr_toolkit/py.typed" in names and "mrr_toolkit/api.py" in names
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_progress_counts_every_run_to_the_end(workers):
+    s = mrr.scenario_for("paper_planar3", duration=0.3)
+    seen = []
+    verdict = mrr.verify_scenario(s, 2, workers=workers,
+                                  progress=lambda done, total: seen.append((done, total)))
+    steps = len(verdict.run.t)
+    assert {total for _, total in seen} == {3 * steps}
+    assert seen[-1] == (3 * steps, 3 * steps)
+    assert any(steps < done < 3 * steps for done, _ in seen)  # the samples move it too
+    assert all(a <= b for (a, _), (b, _) in zip(seen, seen[1:]))
+
+
+def test_samples_do_not_depend_on_the_number_of_workers():
+    s = mrr.scenario_for("paper_planar3", duration=0.3, overrides={"friction":
+                                                                   {"range_scale": 3.0}})
+    one, two = (mrr.verify_scenario(s, 3, workers=w) for w in (1, 2))
+    assert one.joints == two.joints and one.reasons == two.reasons
+    assert one.samples == two.samples == 3

@@ -57,3 +57,15 @@ def test_quiet_verify_writes_only_its_json(capsys):
     assert json.loads(out)["verdict"] == "pass"
     assert main(["verify", "--duration", "0.3", "--json", "-"]) == 0
     assert "verdict: PASS" in capsys.readouterr().err  # without --quiet the table is there
+
+
+def test_verify_samples_bar_moves_to_the_end_on_a_terminal_only(monkeypatch, capsys):
+    argv = ["verify", "--duration", "0.3", "--samples", "2"]
+    assert main(argv) == 0
+    assert capsys.readouterr().err == ""  # not a terminal: no bar
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
+    assert main(argv) == 0
+    err = capsys.readouterr().err
+    assert "3.0/3 runs" in err and "100%" in err
+    assert main([*argv, "--quiet"]) == 0
+    assert capsys.readouterr() == ("", "")
