@@ -4,11 +4,11 @@
    each per round, in alternating order, so that a busy machine slows both alike) over several
    rounds; the ratio is the median of the per-round ratios (target: at most 5). The import time
    of ``import mrr_toolkit`` is measured the same way.
-2. ``verify --samples N`` with 1 and with 2 worker processes, in this process (kernels compiled
-   and loaded first): the wall time of the drawn samples is that of ``verify`` with N samples
-   less that of ``verify`` with none (the nominal run and its certificate, which are serial), so
-   ``speedup_samples`` = (T1(N) - T(0)) / (T2(N) - T(0)) is the scaling of the parallel part
-   (target: at least 1.8 on 2 cores); ``speedup_total`` is that of the whole command.
+2. The drawn samples of ``verify --samples N`` with 1 and with 2 worker processes, from one
+   prepared setup (kernels compiled and loaded first), paired rounds, median ratio:
+   ``speedup_samples``, the scaling of the parallel part (target: at least 1.8 on 2 cores);
+   ``speedup_total`` adds the serial part (bounds, certificate and nominal run, ``verify_0_s``)
+   to both.
 
 Prints a table and, as its last line, JSON: {"help_ratio", "help_s", "python_s",
 "import_ratio", "samples", "speedup_samples", "speedup_total", "cpu_count",
@@ -61,29 +61,45 @@ def mrr_config_command() -> list[str]:
     return [sys.executable, "-c", "import sys, mrr_config; sys.exit(mrr_config.main())"]
 
 
-def samples_speedup(samples: int, duration: float | None, repeat: int) -> dict:
-    """Wall times [s] of verify with 0 samples, N samples on 1 worker and on 2 workers (best of
-    ``repeat``), and the speed-ups."""
+def samples_speedup(samples: int, duration: float | None, rounds: int) -> dict:
+    """The drawn samples of ``verify`` on 1 and on 2 worker processes, from one prepared setup
+    (what ``verify`` does after its nominal run), paired per round in alternating order; the
+    speed-up is the median of the per-round ratios. Also the wall time of a whole ``verify``
+    without samples [s] (the serial part)."""
     from mrr_toolkit.scenario import load_scenario  # noqa: PLC0415
-    from mrr_toolkit.verify import verify  # noqa: PLC0415
+    from mrr_toolkit.verify import _run_samples, _samples_in_parallel, prepare, verify  # noqa: PLC0415
 
     s = load_scenario(None, {"duration": duration})
-    verify(s, samples=0)  # compile / load every kernel, warm the caches
+    t = time.perf_counter()
+    verify(s, samples=0)  # also compiles / loads every kernel
+    serial = time.perf_counter() - t
+    setup = prepare(s)
+    seeds = [s.seed * 100003 + k + 1 for k in range(samples)]
 
-    def best(**kw) -> float:
-        times = []
-        for _ in range(repeat):
-            t0 = time.perf_counter()
-            verify(s, **kw)
-            times.append(time.perf_counter() - t0)
-        return min(times)
+    def one() -> float:
+        t0 = time.perf_counter()
+        _run_samples(setup, seeds)
+        return time.perf_counter() - t0
 
-    t0 = best(samples=0)
-    t1 = best(samples=samples, workers=1)
-    t2 = best(samples=samples, workers=2)
-    return {"samples": samples, "duration_s": s.duration, "verify_0_s": t0,
-            "verify_1_worker_s": t1, "verify_2_workers_s": t2,
-            "speedup_samples": (t1 - t0) / max(t2 - t0, 1e-9), "speedup_total": t1 / t2}
+    def two() -> float:
+        t0 = time.perf_counter()
+        _samples_in_parallel(setup, seeds, 2, "pinocchio", None)
+        return time.perf_counter() - t0
+
+    ratios, t1s, t2s = [], [], []
+    for k in range(rounds):
+        if k % 2:
+            t2, t1 = two(), one()
+        else:
+            t1, t2 = one(), two()
+        ratios.append(t1 / t2)
+        t1s.append(t1)
+        t2s.append(t2)
+    t1, t2 = statistics.median(t1s), statistics.median(t2s)
+    return {"samples": samples, "duration_s": s.duration, "verify_0_s": serial,
+            "samples_1_worker_s": t1, "samples_2_workers_s": t2,
+            "speedup_samples": statistics.median(ratios),
+            "speedup_total": (serial + t1) / (serial + t2)}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -92,7 +108,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--samples", type=int, default=8, help="drawn samples of verify")
     parser.add_argument("--duration", type=float, default=None,
                         help="simulated time of each run [s] (default: the scenario's, 18 s)")
-    parser.add_argument("--repeat", type=int, default=2, help="best of this many verify calls")
+    parser.add_argument("--repeat", type=int, default=3,
+                        help="paired rounds of the samples on 1 and on 2 workers")
     args = parser.parse_args(argv)
 
     python = [sys.executable, "-c", "pass"]
@@ -108,9 +125,10 @@ def main(argv: list[str] | None = None) -> int:
           f"({python_s * 1e3:.1f} ms; target <= 5)")
     print(f"import mrr_toolkit  {import_s * 1e3:7.1f} ms = {import_ratio:.2f} x python -c pass")
     print(f"verify, {scaling['duration_s']:g} s: no samples {scaling['verify_0_s']:.2f} s; "
-          f"{args.samples} samples on 1 worker {scaling['verify_1_worker_s']:.2f} s, on 2 "
-          f"{scaling['verify_2_workers_s']:.2f} s: samples x{scaling['speedup_samples']:.2f} "
-          f"(target >= 1.8), whole command x{scaling['speedup_total']:.2f}")
+          f"{args.samples} samples on 1 worker {scaling['samples_1_worker_s']:.2f} s, on 2 "
+          f"{scaling['samples_2_workers_s']:.2f} s: samples x{scaling['speedup_samples']:.2f} "
+          f"(target >= 1.8), whole command x{scaling['speedup_total']:.2f} "
+          f"(load average {result['load_average_1min']:.1f} on {os.cpu_count()} cores)")
     print(json.dumps(result))
     return 0
 
