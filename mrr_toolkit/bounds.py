@@ -387,11 +387,13 @@ def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
             lam_guess = lambda_ceiling(rate)
             r_guess = max(abs(ed0 + lam_guess * e0), lam_guess * target_error)
             chs, _ = channels_for(ref.qd_max + 2 * r_guess + lam_guess * abs(e0))
-            gains = _design_on_envelope(problem, robot, i, chs, pairs, triples, M, rate,
-                                        target_error, variant, assumed)
+            gains, closed = _design_on_envelope(problem, robot, i, chs, pairs, triples, M, rate,
+                                                target_error, variant, assumed)
             if gains is None:
+                # A fixed point that closes at the ceiling but misses the target: say what the
+                # robot can reach. One that does not close there: no certificate at this rate.
                 reach = _reach(robot, reference, rate, variant, sensors, sensor_models,
-                               initial_error, payload_change, p1, problem)
+                               initial_error, payload_change, p1, problem) if closed else math.inf
                 if math.isfinite(reach):
                     raise _unreachable(names[i], rate, target_error, reach)
                 # No lambda gives a certificate: the controller is designed as before (the
@@ -499,9 +501,10 @@ _LAMBDA_FRACTIONS = np.geomspace(0.02, 1.0, 18)
 
 def _design_on_envelope(problem, robot, i, channels, pairs, triples, M, rate, target, variant,
                         assumed):
-    """The least lambda (and its robust terms, :func:`gains_at_lambda`) whose certified
-    envelope keeps joint i within ``target`` [rad], given the joints below; None if none
-    does. ``assumed`` receives the joint's envelope."""
+    """(gains, closed): the least lambda (and its robust terms, :func:`gains_at_lambda`) whose
+    certified envelope keeps joint i within ``target`` [rad], given the joints below, or None
+    if none does; ``closed``: whether the envelope's fixed point closes at the lambda ceiling.
+    ``assumed`` receives the joint's envelope."""
     index = {name: k for k, name in enumerate(robot.joint_names)}
     view = _JointView(None, channels, pairs, triples)
     tried: dict = {}
@@ -514,13 +517,14 @@ def _design_on_envelope(problem, robot, i, channels, pairs, triples, M, rate, ta
             trial = {key: val.copy() for key, val in assumed.items()}
             env, closed = problem.settle_joint(i, loop, trial)
             ok = closed and env.max_error <= target * (1.0 - 2 * MARGIN)
-            tried[idx] = (ok, gains, trial)
+            tried[idx] = (ok, gains, trial, closed)
         return tried[idx]
 
     # The envelope shrinks as lambda grows: bisect for the least lambda that meets the target.
     top = len(_LAMBDA_FRACTIONS) - 1
-    if not attempt(top)[0]:
-        return None
+    ok, _, _, closed = attempt(top)
+    if not ok:
+        return None, closed
     lo, hi = -1, top
     while hi - lo > 1:
         mid = (lo + hi) // 2
@@ -528,10 +532,10 @@ def _design_on_envelope(problem, robot, i, channels, pairs, triples, M, rate, ta
             hi = mid
         else:
             lo = mid
-    _, gains, trial = tried[hi]
+    _, gains, trial, _ = tried[hi]
     for key in assumed:
         assumed[key][i] = trial[key][i]
-    return gains
+    return gains, True
 
 
 class _JointView(NamedTuple):
