@@ -324,7 +324,8 @@ def _stdout_gone() -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Run ``mrr-config`` with ``argv`` (default: ``sys.argv[1:]``); returns the exit code."""
-    command = "?"
+    given = list(sys.argv[1:] if argv is None else argv)
+    command = next((a for a in given if not a.startswith("-")), "")  # until parsed
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
@@ -347,7 +348,10 @@ def main(argv: list[str] | None = None) -> int:
             print(f"mrr-config {args.command}: error: {exc}", file=sys.stderr)
             return EXIT_BAD_INPUT
     except KeyboardInterrupt:
-        print(f"\nmrr-config {command}: interrupted", file=sys.stderr)
+        # One line; on a terminal it starts on a line of its own (after the echoed ^C).
+        lead = "\n" if sys.stderr.isatty() else ""
+        print(f"{lead}mrr-config {command}: interrupted".replace("mrr-config :", "mrr-config:"),
+              file=sys.stderr)
         return EXIT_INTERRUPTED
     except BrokenPipeError:  # `mrr-config build | head`
         _stdout_gone()

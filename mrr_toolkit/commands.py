@@ -6,6 +6,8 @@ so that the CLI stays thin and the same work is callable from Python.
 
 from __future__ import annotations
 
+import sys
+
 from .catalog import JointModule, load_catalog
 from .config import RobotConfig, load_config
 from .errors import InputFileError
@@ -34,8 +36,14 @@ def build_command(config: str | None, catalog: str | None, output: str | None) -
 
     with Outputs([resolve_config(config), catalog]) as outputs:
         slot = outputs.file("-o", output, "URDF")
-        srdf = (outputs.file("-o", str(srdf_path_for(output)), "SRDF")
-                if output not in (None, "-") else None)
+        srdf = None
+        if output not in (None, "-"):
+            beside = srdf_path_for(output)
+            if _foreign(beside):
+                print(f"mrr-config build: note: {beside} exists and was not written by "
+                      "mrr-config: left as it is (no SRDF written)", file=sys.stderr)
+            else:
+                srdf = outputs.file("-o", str(beside), "SRDF")
         robot = load_robot(config, catalog)
         text = build_urdf(robot)
         if slot is not None:
@@ -44,6 +52,21 @@ def build_command(config: str | None, catalog: str | None, output: str | None) -
                 outputs.put(srdf, srdf_text(robot))
             outputs.commit()
     return text
+
+
+def _foreign(path) -> bool:
+    """Whether ``path`` exists and is not an SRDF this toolkit wrote (then it is left alone)."""
+    from pathlib import Path  # noqa: PLC0415
+
+    p = Path(path)
+    if not p.exists() and not p.is_symlink():
+        return False
+    try:
+        with open(p, "rb") as fh:
+            head = fh.read(400)
+    except OSError:
+        return True
+    return b"exported by mrr-toolkit" not in head
 
 
 def modules_table(catalog: str | None = None) -> str:

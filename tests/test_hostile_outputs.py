@@ -141,3 +141,15 @@ def test_an_envelope_that_would_not_fit_in_memory_is_refused_before_allocating(c
 
 def test_an_over_long_configuration_path_is_one_line(cli, tmp_path):
     _one_line(cli(["build", str(tmp_path / ("a" * 5000 + ".yaml"))]), "too long")
+
+
+def test_build_leaves_an_srdf_it_did_not_write(cli, tmp_path):
+    mine = tmp_path / "robot.srdf"
+    mine.write_text("<robot name='hand-written'/>\n")
+    r = cli(["build", "-o", str(tmp_path / "robot.urdf")])
+    assert r.code == 0 and "left as it is" in r.err
+    assert mine.read_text() == "<robot name='hand-written'/>\n"
+    mine.unlink()  # once gone, the SRDF is written, and replaced by the next build
+    assert cli(["build", "-o", str(tmp_path / "robot.urdf")]).code == 0
+    assert "exported by mrr-toolkit" in mine.read_text()
+    assert cli(["build", "-o", str(tmp_path / "robot.urdf")]).err == ""
