@@ -17,7 +17,9 @@ joint, 18 s, a 1 kHz controller. Runs:
 
 The sensor-induced part of an error is ``e - e_ideal``: the run minus the run of the same robot
 and scenario with an ideal sensor. Writes PNGs, ``table.csv``, ``table.md`` and ``summary.json``
-to ``--out`` (default ``docs/paper_section4``); prints the table and, as its last line, the JSON
+to ``--out``
+(default ``out/paper_section4``, outside the tracked docs; ``--out docs/paper_section4`` renews
+those); prints the table and, as its last line, the JSON
 summary.
 """
 
@@ -50,7 +52,7 @@ from mrr_toolkit.verify import check_run, prepare  # noqa: E402
 
 ROBOT = "paper_planar3"
 REPO = Path(__file__).resolve().parent.parent
-DEFAULT_OUT = REPO / "docs" / "paper_section4"
+DEFAULT_OUT = REPO / "out" / "paper_section4"  # outside the tracked docs
 FULL_SCALE = 200.0  # [N m], the paper's full scale; the scenario's sensor replaces the datasheet's
 RIPPLES = (0.0, 0.01, 0.02, 0.05)
 NONLINEARITIES = (0.0, 0.01, 0.02, 0.05)
@@ -343,8 +345,8 @@ def markdown(runs: dict, duration: float) -> str:
     head = ["scenario", "max\\|e\\| j1", "j2", "j3", "RMS e j1", "j2", "j3",
             "max\\|e - e_ideal\\| j1", "j2", "j3", "bound j1", "j2", "j3", "ideal run"]
     lines = [f"Paper robot, {duration:g} s at 1 kHz. All values in µrad (1e-6 rad). "
-             "`bound` = predicted ultimate bound on \\|e\\| with the scenario's sensor "
-             "nonlinearity/ripple put into the datasheet (delay is not in the bound). "
+             "`bound` = the certified bound on \\|e\\| (the maximum of the envelope derived "
+             "for the run's sensor: nonlinearity, ripple and delay included). "
              "`e - e_ideal` = this run minus the named ideal-sensor run.", "",
              "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for rec in runs.values():

@@ -16,11 +16,14 @@ modules below it, run on
 each with the paper's controller and, for contrast, its ``no-sensor`` variant (no tau_s feedback).
 Checks: the parameters of every module controller (gains, robust and adaptive terms) are
 identical in every configuration it appears in (its certified envelope may move: the sensor reads
-the modules above one sample late); every joint's max|e| stays within its predicted bound; and how much
+the modules above one sample late); every joint's max|e| stays within its predicted bound; and
+how much
 a lower joint's error moves, max|e - e_ref|, against the 3-module run of the same variant.
 
 Writes ``errors.png``, ``change.png``, ``table.csv``, ``table.md`` and ``summary.json`` to
-``--out`` (default ``docs/reconfiguration``); prints the table and, as its last line, the JSON
+``--out``
+(default ``out/reconfiguration``, outside the tracked docs; ``--out docs/reconfiguration`` renews
+those); prints the table and, as its last line, the JSON
 summary.
 """
 
@@ -51,7 +54,7 @@ from mrr_toolkit.verify import check_run, prepare  # noqa: E402
 
 ROBOT = "paper_planar3"
 REPO = Path(__file__).resolve().parent.parent
-DEFAULT_OUT = REPO / "docs" / "reconfiguration"
+DEFAULT_OUT = REPO / "out" / "reconfiguration"  # outside the tracked docs
 PAYLOAD = {"time": 9.0, "mass": 5.0, "com": [0.5, 0.0, 0.0]}
 REFERENCE = "3 modules"
 VARIANTS = ("paper", "no-sensor")

@@ -4,7 +4,7 @@ Each robot is drawn by ``mrr_toolkit.view.show_robot`` in the real viewer (its o
 127.0.0.1) and photographed in headless Chromium driven by Playwright, with Meshcat's control panel
 hidden.
 
-    python analysis/screenshot_view.py [--out docs] [--chromium /usr/bin/chromium]
+    python analysis/screenshot_view.py [--out out/screenshots] [--chromium /usr/bin/chromium]
 
 Needs the ``playwright`` Python package and a Chromium executable (Debian's ``chromium``); it never
 downloads a browser.
@@ -77,7 +77,8 @@ def shoot(browser, name: str, q, out: Path) -> Path:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=REPO / "docs", help="folder of the PNGs")
+    parser.add_argument("--out", type=Path, default=REPO / "out" / "screenshots",
+                        help="folder of the PNGs (docs renews the README's)")
     parser.add_argument("--chromium", default=None, help="Chromium executable")
     parser.add_argument("--robot", action="append", choices=sorted(POSES),
                         help="only this robot (repeatable)")

@@ -27,7 +27,8 @@ it is reported as ``ultimate_bound``, not certified. With a ``duration`` the cer
 envelope of :mod:`mrr_toolkit.envelope`: ``predicted_bound`` is its maximum over the run and the
 Property 2 bounds below are replaced by the envelope's.
 
-Property 2, as used for the joints above (and to size the robust terms): with r_max = max(|r(0)|, r_bar), |e_dot| <= 2 r_max +
+Property 2, as used for the joints above (and to size the robust terms): with
+r_max = max(|r(0)|, r_bar), |e_dot| <= 2 r_max +
 lambda |e(0)| and |r_dot| <= lambda r_max + (Delta + U) / M (Delta: everything that disturbs the
 loop, U: everything the compensators can add), so V_j = max|qd_d| + |e_dot|max and A_j = max|qdd_d|
 + |r_dot|max + lambda |e_dot|max. Nothing here depends on a joint above: adding a module on top
