@@ -241,25 +241,29 @@ def _property2_section(d: dict) -> Section:
     b = d["bounds"]
     s = Section("property2", "3. Property 2 bounds and the ρ values")
     s.blocks.append(Para(
-        "Bounds are derived joint by joint from the base up. Joint j's ultimate bound plus its "
-        "reference give |q̇_{j}| ≤ V_{j} and |q̈_{j}| ≤ A_{j} (Property 2), which size the robust "
-        "terms of every joint above it (ρ_{D}, ρ_{V}). With the sensor error d in the Lyapunov "
-        "inequality, V̇ ≤ −λ M r² + |r| d + c/4, so |r| ≤ r̄ = (d + √(d² + λ M c)) / (2 λ M) and "
-        "|e| ≤ r̄ / λ. The paper's set S divides by 2 λ M where its inequality gives 4 λ M: its "
-        "value is shown beside ours."))
+        "Bounds are derived joint by joint from the base up. The paper's Lyapunov argument, with "
+        "the sensor error d in its inequality V̇ ≤ −λ M r² + |r| d + c/4, gives the ultimate "
+        "bound |r| ≤ r̄ = (d + √(d² + λ M c)) / (2 λ M), |e| ≤ r̄ / λ, which sizes the robust "
+        "terms of every joint above (ρ_{D}, ρ_{V}); the paper's set S divides by 2 λ M where its "
+        "inequality gives 4 λ M. That argument is for continuous time and bounds V, not r, while "
+        "the adaptation learns: it is shown, not certified. The **certified** |e| ≤ is the "
+        "maximum of the envelope of the sampled loop (section 5), and V, A are the largest "
+        "velocity and acceleration it allows."))
     rows = []
     for i, j in enumerate(b["joints"]):
         p = f"bounds.joints.{i}"
         rows.append((T(f"**{j['name']}**"), N(d, f"{p}.M"), N(d, f"{p}.vel_bound"),
                      N(d, f"{p}.accel_bound"), N(d, f"{p}.rho.rho_f"),
                      N(d, f"{p}.rho.sensor", "e"), N(d, f"{p}.c"), N(d, f"{p}.r_bound", "e"),
-                     N(d, f"{p}.r_bound_paper_S", "e"), N(d, f"{p}.predicted_bound", "e"),
+                     N(d, f"{p}.r_bound_paper_S", "e"), N(d, f"{p}.ultimate_bound", "e"),
+                     N(d, f"{p}.predicted_bound", "e"),
                      T("; ".join(j["notes"]) or "–")))
     s.blocks.append(Table("table-property2", "Per joint: Property 2 bounds and the ultimate "
                           "bound",
                           ("joint", "M_{i} [kg m²]", "|q̇| ≤ V [rad/s]", "|q̈| ≤ A [rad/s²]",
                            "ρ_{f} [N m]", "d sensor [N m]", "c [N m rad/s]", "|r| ≤ r̄ [rad/s]",
-                           "paper's S [rad/s]", "|e| ≤ [rad]", "notes"), tuple(rows)))
+                           "paper's S [rad/s]", "|e| ≤ r̄/λ [rad]", "certified |e| ≤ [rad]",
+                           "notes"), tuple(rows)))
     joints = b["joints"]
     names = [j["name"] for j in joints]
     lines = []  # (symbol, unit, source, how, per-joint JSON paths or None, number style)
