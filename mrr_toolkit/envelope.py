@@ -365,6 +365,7 @@ class EnvelopeProblem:
         self.qdd_abs = np.abs(qdd[:-1]) + jerk * T          # max |qdd_d| over the sample
         self.qdd_min = np.abs(qdd[:-1]) - jerk * T          # min |qdd_d| over the sample
         self.qdd0 = np.abs(qdd[0])
+        self.qdd_start = qdd[0].copy()                     # signed, at t = 0
         prof = self.profile = reference_sensor_profile(robot, references, t, payload_change)
         # Readings span ``back`` samples before the sample (delay, interpolation, the
         # acceleration of the substep before it) and the sample itself.
@@ -475,9 +476,15 @@ class EnvelopeProblem:
                 "sensor_reference_lag": self.rho_osc[:, i] + S0 * self.jerk[i] * (b + 1) * T,
                 "sensor_others_lag": timing,
                 "sensor_own_load_variation": 2.0 * dS * _window_max(qdd_err, b, 0)}
-            # Before the first samples the history holds the plant at rest (qdd = 0).
+            # Before the first samples the history holds the plant at rest (qdd = 0): the
+            # readings of the first b samples miss the reference's accelerations at t = 0, the
+            # joint's own (S0 qdd_d(0)) and the others' (what tau_s(0) less its value at rest
+            # and less the own part leaves).
+            others0 = abs(prof.tau_ref[0, i] - prof.tau_rest0[i]
+                          - prof.S_diag[0, i] * self.qdd_start[i])
             start = np.zeros(K)
-            start[:b + 1] = S0[:b + 1] * (self.qdd0[i] + self.jerk[i] * (b + 1) * T)
+            start[:b + 1] = (S0[:b + 1] * (self.qdd0[i] + self.jerk[i] * (b + 1) * T) + others0
+                             + prof.S[i] @ (self.jerk * (b + 1) * T))
             parts["sensor_start"] = start
             Ds = sum(parts.values())
         else:

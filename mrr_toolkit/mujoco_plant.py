@@ -35,7 +35,7 @@ import numpy as np
 from .controller import DistributedController, controller_step
 from .model import RobotModel
 from .sensors import delayed, measure, pack_sensors
-from .simulate import SimResult
+from .simulate import SimResult, divergence_of
 
 #: ``solimp`` of the friction-loss constraints (as the gear equalities').
 FRICTION_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
@@ -212,12 +212,9 @@ def simulate_mujoco(robot: RobotModel, controller: DistributedController, refere
         if k % check_every == 0:
             if progress is not None:
                 progress(k, steps)
-            qn = d.qpos[plant.q_adr]
-            err = np.abs(qn - ref_q[min(k + 1, steps - 1)])
-            if not np.isfinite(qn).all() or err.max() > divergence:
-                bad = int(np.argmax(~np.isfinite(qn) | (err > divergence)))
-                why = "not finite" if not np.isfinite(qn[bad]) else f"|e| > {divergence:g} rad"
-                diverged = (float(t[k]), robot.joint_names[bad], why)
+            diverged = divergence_of(d.qpos[plant.q_adr], ref_q[min(k + 1, steps - 1)],
+                                     float(t[k]), robot.joint_names, divergence)
+            if diverged is not None:
                 last = k + 1
                 break
     wall = time.perf_counter() - start

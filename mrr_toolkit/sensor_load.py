@@ -62,6 +62,10 @@ class SensorProfile:
         Bq: (n, n) max |d tau_s_i / d q_j| [N m / rad]; Bv: (n, n) max |d tau_s_i / d qd_j|
             [N m s / rad]. Evaluated every ``every`` samples and taken with a factor
             ``SENSITIVITY_MARGIN`` for the variation in between.
+        S_diag: (K, n) d tau_s_i / d qdd_i [kg m^2] at every sample: the load inertia joint i's
+            sensor carries of the joint's own acceleration (exact, no margin).
+        tau_rest0: (n,) tau_s [N m] at the reference's start with every acceleration zero: what
+            the sensors read before the first sample (the plant starts with qdd = 0).
     """
 
     tau_ref: np.ndarray
@@ -69,6 +73,7 @@ class SensorProfile:
     Bq: np.ndarray
     Bv: np.ndarray
     S_diag: np.ndarray
+    tau_rest0: np.ndarray
 
 
 #: Safety factor on sensitivities evaluated at decimated points of the reference.
@@ -115,4 +120,6 @@ def reference_sensor_profile(robot: RobotModel, references, t: np.ndarray, paylo
                 red = full[lv][:, lv] + full[lv][:, rv] * robot.gear[None, :]
                 np.maximum(out, np.abs(red), out=out)
     m = SENSITIVITY_MARGIN
-    return SensorProfile(tau, S * m, Bq * m, Bv * m, S_diag)
+    qf, vf, _ = robot.expand(q[0], qd[0], qdd[0])
+    rest0 = pin.rnea(models[0], datas[0], qf, vf, np.zeros_like(vf))[lv].copy()
+    return SensorProfile(tau, S * m, Bq * m, Bv * m, S_diag, rest0)

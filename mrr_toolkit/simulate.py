@@ -117,6 +117,16 @@ class SimResult:
                           self.tau_s, self.tau_s_meas, envelopes, transient, t_error)
 
 
+def divergence_of(q: np.ndarray, q_ref: np.ndarray, t: float, names, limit: float):
+    """None, or (t [s], joint name, reason) when q [rad] is not finite or |q - q_ref| > limit."""
+    err = np.abs(q - q_ref)
+    if np.isfinite(q).all() and err.max() <= limit:
+        return None
+    bad = int(np.argmax(~np.isfinite(q) | (err > limit)))
+    why = "not finite" if not np.isfinite(q[bad]) else f"|e| > {limit:g} rad"
+    return (t, names[bad], why)
+
+
 @njit(cache=True)
 def _expand(X, IDX, qf, vf, af):
     """The expanded model's (q, v, a) at the constrained motion, from the state X."""
@@ -233,11 +243,9 @@ def simulate(robot: RobotModel, controller: DistributedController, references, f
         if k % check_every == 0:
             if progress is not None:
                 progress(k, steps)
-            err = np.abs(xq - ref_q[k])
-            if not np.isfinite(xq).all() or err.max() > divergence:
-                bad = int(np.argmax(~np.isfinite(xq) | (err > divergence)))
-                why = "not finite" if not np.isfinite(xq[bad]) else f"|e| > {divergence:g} rad"
-                diverged = (float(t[k]), robot.joint_names[bad], why)
+            diverged = divergence_of(xq, ref_q[min(k + 1, steps - 1)], float(t[k]),
+                                     robot.joint_names, divergence)
+            if diverged is not None:
                 last = k + 1
                 break
     wall = time.perf_counter() - start

@@ -198,3 +198,27 @@ def test_the_saved_run_carries_its_envelope_and_the_viewer_colours_by_it(tmp_pat
     assert np.all(np.abs(run.e) <= run.envelope)
     assert run_script(["view", "--run", str(run_file), "--export", str(page)]).code == 0
     assert "its certified envelope" in page.read_text(encoding="utf-8")
+
+
+@pytest.mark.parametrize("rate", ["1000", "5000"])
+def test_a_delayed_sensor_at_the_start_is_inside_the_certificate(tmp_path, rate):
+    """Found by an independent check: with a 20 ms delay the first readings are of the plant at
+    rest (no acceleration), so they miss every joint's reference acceleration at t = 0, a heavy
+    rotor's above it included. A narrow friction datasheet below makes the envelope small
+    enough to show it; the run must stay inside its certificate."""
+    fr = {"nominal": {"b": 1.5, "f_c": 3.0, "f_s": 4.0, "f_tau": 100.0},
+          "range": {"b": [1.5, 1.503], "f_c": [3.0, 3.01], "f_s": [4.0, 4.01],
+                    "f_tau": [100.0, 101.0]}, "rho_f": 0.05}
+    data = {"name": "delayed", "gravity": [0.0, 0.0, 0.0],
+            "modules": [{"type": "paper_base"},
+                        {"type": "paper_joint_1", "id": "j1", "overrides": {"friction": fr}},
+                        {"type": "paper_joint_3", "id": "j2",
+                         "overrides": {"rotor": {"inertia": 0.6, "inertia_transverse": 0.45}}}],
+            "scenario": {"duration": 0.5, "rate": float(rate), "gains": {"preset": "paper"},
+                         "trajectory": {"type": "cosine", "amplitude": 0.5, "omega": 2.0},
+                         "sensor": {"delay": 0.02}}}
+    cfg = write_yaml(tmp_path / "d.yaml", data)
+    out = tmp_path / "v.json"
+    r = run_script(["verify", str(cfg), "--json", str(out)])
+    assert r.code == 0, r.out + r.err
+    assert all(0 < j["envelope_use"] <= 1 for j in json.loads(out.read_text())["joints"])
