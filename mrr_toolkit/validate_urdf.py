@@ -127,7 +127,7 @@ def _check_shape(path, element, what: str) -> None:
 
 
 def check_structure(path, root: ET.Element, rotors: set[str]) -> dict:
-    """Check the URDF body; returns ``{"links", "joints", "parent_of", "root"}``.
+    """Check the URDF body; returns ``{"links", "joints", "parent_of", "root", "transmissions"}``.
 
     ``rotors`` names the joint modules' rotor links, which may be massless thin discs.
     """
