@@ -34,6 +34,17 @@ from .friction import parameter_split
 
 VARIANTS = ("paper", "no-sensor", "pd")
 
+# Layout of the packed rows the compiled step reads (see :class:`ModuleParams`).
+#: scalars: M_i, gamma_i, lambda, rho_f, eps, k, use_sensor, robust, hat b, f_c, f_s, f_tau
+(S_M, S_GAMMA, S_LAMBDA, S_RHO_F, S_EPS, S_K, S_USE_SENSOR, S_ROBUST, S_B, S_FC, S_FS,
+ S_FTAU) = range(12)
+#: per regressor entry n (row n of ``friction``): rho_n, eps_pn, projection bound
+F_RHO, F_EPS, F_BOUND = range(3)
+F_WIDTH = 3
+#: per coupling channel (row of ``channels``): weight, rho, eps, adaptation gain, bound
+C_W, C_RHO, C_EPS, C_K, C_BOUND = range(5)
+C_WIDTH = 5
+
 
 @dataclass(frozen=True)
 class ModuleParams:
@@ -74,7 +85,7 @@ def module_params(sheet: JointModule, jb: JointBounds, variant: str = "paper") -
         else:
             continue
         rows.append([ch.weight, ch.rho, eps, k, ch.rho])
-    channels = np.array(rows, dtype=float).reshape(-1, 5)
+    channels = np.array(rows, dtype=float).reshape(-1, C_WIDTH)
     return ModuleParams(jb.name, scalars, friction, channels)
 
 
@@ -96,9 +107,9 @@ def module_step(scalars, friction, channels, n_channels, state, q, qd, tau_s, q_
     flattened; ``state`` holds int(Y r) (4 entries), then int(w r) per coupling channel. Returns
     the motor torque [N m] (before actuator saturation).
     """
-    M, gamma, lam, rho_f, eps, k = scalars[0], scalars[1], scalars[2], scalars[3], scalars[4], \
-        scalars[5]
-    hb, hfc, hfs, hft = scalars[8], scalars[9], scalars[10], scalars[11]
+    M, gamma, lam = scalars[S_M], scalars[S_GAMMA], scalars[S_LAMBDA]
+    rho_f, eps, k = scalars[S_RHO_F], scalars[S_EPS], scalars[S_K]
+    hb, hfc, hfs, hft = scalars[S_B], scalars[S_FC], scalars[S_FS], scalars[S_FTAU]
     e = q - q_d
     ed = qd - qd_d
     r = ed + lam * e
@@ -110,9 +121,9 @@ def module_step(scalars, friction, channels, n_channels, state, q, qd, tau_s, q_
         sg = -1.0
     ex = np.exp(-hft * qd * qd)
     tau = M * a + hb * qd + (hfc + hfs * ex) * sg
-    if scalars[6] > 0.0:
+    if scalars[S_USE_SENSOR] > 0.0:
         tau += tau_s / gamma
-    if scalars[7] > 0.0:
+    if scalars[S_ROBUST] > 0.0:
         tau -= rho_f * _sat(r / eps)
         for nn in range(4):
             if nn == 0:
@@ -123,15 +134,18 @@ def module_step(scalars, friction, channels, n_channels, state, q, qd, tau_s, q_
                 y = ex * sg
             else:
                 y = -hfs * qd * qd * ex * sg
-            rho, eps_p, bound = friction[3 * nn], friction[3 * nn + 1], friction[3 * nn + 2]
+            row = F_WIDTH * nn
+            rho, eps_p, bound = friction[row + F_RHO], friction[row + F_EPS], \
+                friction[row + F_BOUND]
             u_v = -rho * _sat(y * r / eps_p) if eps_p < np.inf else 0.0
             s = state[nn] + y * r * dt
             lim = bound / k
             state[nn] = min(max(s, -lim), lim)
             tau += y * (-k * state[nn] + u_v)
         for c in range(n_channels):
-            w, rho, eps_c, kc, bound = channels[5 * c], channels[5 * c + 1], \
-                channels[5 * c + 2], channels[5 * c + 3], channels[5 * c + 4]
+            row = C_WIDTH * c
+            w, rho, eps_c, kc, bound = channels[row + C_W], channels[row + C_RHO], \
+                channels[row + C_EPS], channels[row + C_K], channels[row + C_BOUND]
             u_v = -rho * _sat(w * r / eps_c) if eps_c < np.inf else 0.0
             s = state[4 + c] + w * r * dt
             lim = bound / kc
@@ -153,10 +167,10 @@ def controller_step(P, C, state, q, qd, tau_s, q_d, qd_d, qdd_d, dt, out):
     """
     for i in range(q.shape[0]):
         row = P[i]
-        nch = int(row[P_CHANNELS + 5 * C])
-        limit = row[P_CHANNELS + 5 * C + 1]
+        nch = int(row[P_CHANNELS + C_WIDTH * C])
+        limit = row[P_CHANNELS + C_WIDTH * C + 1]
         tau = module_step(row[P_SCALARS:P_FRICTION], row[P_FRICTION:P_CHANNELS],
-                          row[P_CHANNELS:P_CHANNELS + 5 * C], nch, state[i], q[i], qd[i],
+                          row[P_CHANNELS:P_CHANNELS + C_WIDTH * C], nch, state[i], q[i], qd[i],
                           tau_s[i], q_d[i], qd_d[i], qdd_d[i], dt)
         out[i] = min(max(tau, -limit), limit)
 
@@ -181,7 +195,7 @@ class ModuleController:
         """Motor torque [N m] from this joint's q [rad], qd [rad/s], measured tau_s [N m] and
         reference; ``dt`` [s] is the sample period. Saturated at the motor's torque limit."""
         p = self.params
-        ch = p.channels.ravel() if p.channels.shape[0] else np.zeros(5)
+        ch = p.channels.ravel() if p.channels.shape[0] else np.zeros(C_WIDTH)
         tau = module_step(p.scalars, p.friction.ravel(), ch, p.channels.shape[0], self._state,
                           float(q_i), float(qd_i), float(tau_s_i), float(q_d), float(qd_d),
                           float(qdd_d), float(dt))
@@ -220,15 +234,15 @@ class DistributedController:
         :func:`controller_step`), the channel capacity C, and a fresh zero adaptive state."""
         n = len(self.modules)
         C = max([1] + [m.params.channels.shape[0] for m in self.modules])
-        P = np.zeros((n, P_CHANNELS + 5 * C + 2))
+        P = np.zeros((n, P_CHANNELS + C_WIDTH * C + 2))
         for i, m in enumerate(self.modules):
             p = m.params
             c = p.channels.shape[0]
             P[i, P_SCALARS:P_FRICTION] = p.scalars
             P[i, P_FRICTION:P_CHANNELS] = p.friction.ravel()
-            pad = np.tile([0.0, 0.0, 1.0, 1.0, 0.0], C)  # unused rows: harmless eps and gain
+            pad = np.tile([0.0, 0.0, 1.0, 1.0, 0.0], C)  # unused rows: weight 0, harmless eps, gain
             pad[:5 * c] = p.channels.ravel()
-            P[i, P_CHANNELS:P_CHANNELS + 5 * C] = pad
-            P[i, P_CHANNELS + 5 * C] = c
-            P[i, P_CHANNELS + 5 * C + 1] = m.torque_limit
+            P[i, P_CHANNELS:P_CHANNELS + C_WIDTH * C] = pad
+            P[i, P_CHANNELS + C_WIDTH * C] = c
+            P[i, P_CHANNELS + C_WIDTH * C + 1] = m.torque_limit
         return P, C, np.zeros((n, 4 + C))
