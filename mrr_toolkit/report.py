@@ -30,6 +30,7 @@ the Markdown). Nothing else in DIR is touched.
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
 import sys
 from collections.abc import Callable
@@ -112,10 +113,11 @@ class Report:
     figures: tuple[Figure, ...]
     view_html: str | None
     notes: tuple[str, ...] = ()
+    stamp: dict = dataclasses.field(default_factory=dict)
 
     def as_dict(self) -> dict:
         return {
-            "report_version": REPORT_VERSION, "toolkit_version": __version__,
+            "report_version": REPORT_VERSION, "toolkit_version": __version__, **self.stamp,
             "robot": self.robot, "bounds": self.bounds, "verify": self.verify,
             "sensor_sweep": self.sensor_sweep, "reconfiguration": self.reconfiguration,
             "commands": self.commands,
@@ -487,8 +489,27 @@ def build_report(config_arg: str | None, catalog: str | None = None, samples: in
     step("figures", weights["figures"])
     report = Report(robot_entry(s.config), bounds_d, verdict_d, sweep, reconf,
                     commands_for(config_arg, catalog, s, overrides, samples), figures, view_html,
-                    tuple(notes))
+                    tuple(notes), input_stamp(config_arg, catalog, overrides))
     return report, verdict
+
+
+def input_stamp(config_arg: str | None, catalog: str | None, overrides: dict | None) -> dict:
+    """When the report was made (UTC) and a digest of what it was made from (the configuration
+    file, the catalog, the options): two reports with the same digest came from the same inputs."""
+    import datetime  # noqa: PLC0415
+    import hashlib  # noqa: PLC0415
+
+    from .resources import catalog_path, resolve_config  # noqa: PLC0415
+
+    h = hashlib.sha256()
+    for path in (resolve_config(config_arg), catalog if catalog is not None else catalog_path()):
+        try:
+            h.update(open(path, "rb").read())
+        except OSError:
+            h.update(str(path).encode())
+    h.update(json.dumps(overrides or {}, sort_keys=True, default=str).encode())
+    now = datetime.datetime.now(datetime.timezone.utc).replace(microsecond=0)
+    return {"generated_utc": now.isoformat(), "inputs_sha256": h.hexdigest()}
 
 
 # ------------------------------------------------------------------------------------ write

@@ -726,7 +726,10 @@ def _html_footer(d: dict) -> str:
     notes = "".join(f"<p>{html.escape(n)}</p>" for n in d["notes"])
     return ("<footer>" + notes + "<p>The same numbers: " + "; ".join(lines) + ". All are in "
             "<code>report.json</code> beside this page. mrr-toolkit "
-            f"{html.escape(d['toolkit_version'])}.</p></footer>")
+            f"{html.escape(d['toolkit_version'])}"
+            + (f", made {html.escape(d['generated_utc'])} from inputs with SHA-256 "
+               f"<code>{html.escape(d['inputs_sha256'][:16])}</code>…"
+               if d.get("inputs_sha256") else "") + ".</p></footer>")
 
 
 # ------------------------------------------------------------------------------- Markdown

@@ -543,3 +543,14 @@ def test_page_renders_in_chromium_without_errors(planar):
         assert width > 400 and height > 150, figure
     assert tables >= len(TABLES) + 3
     assert verdict == "PASS"
+
+
+def test_the_report_is_stamped_with_its_date_and_a_digest_of_its_inputs(planar_json):
+    from mrr_toolkit.report import input_stamp
+
+    assert planar_json["generated_utc"].endswith("+00:00")
+    same = input_stamp(None, None, {"duration": 2.0})
+    assert planar_json["inputs_sha256"] == same["inputs_sha256"]  # the fixture's inputs
+    assert input_stamp(None, None, {"duration": 3.0})["inputs_sha256"] != same["inputs_sha256"]
+    assert input_stamp("spatial_arm6", None, {"duration": 2.0})["inputs_sha256"] != \
+        same["inputs_sha256"]
