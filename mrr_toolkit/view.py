@@ -595,6 +595,7 @@ def show_robot(vis, robot, q=None, exaggeration: float = DEFAULT_EXAGGERATION,
         frame_camera(vis, _scene_points(robot, q[None, :], style))
     if _own(vis):
         vis.legend = legend_html(robot, scene)
+        vis.title = f"{robot.name} - mrr-toolkit viewer"
     return scene
 
 
@@ -686,6 +687,7 @@ def animate_run(vis, robot, run: Run, color_by_error: bool = True,
     vis.set_animation(anim, play=play, repetitions=1)
     if _own(vis):
         vis.legend = legend_html(robot, scene, run, error_scale, rate, by_envelope)
+        vis.title = f"{robot.name}: run of {run.duration:g} s - mrr-toolkit viewer"
     return scene
 
 
@@ -785,7 +787,7 @@ def legend_html(robot, scene: RobotScene, run: Run | None = None, error_scale: f
 # ---------------------------------------------------------------------------------------- server
 _PAGE = """<!DOCTYPE html>
 <html>
-<head><meta charset="utf-8"><title>mrr-toolkit viewer</title></head>
+<head><meta charset="utf-8"><title>{title}</title></head>
 <body>
 <div id="meshcat-pane"></div>
 {script}
@@ -836,7 +838,7 @@ def _scene_commands(tree) -> list[bytes]:
     return scene + animations
 
 
-def static_page(commands: list[bytes], legend: str) -> str:
+def static_page(commands: list[bytes], legend: str, title: str = "mrr-toolkit viewer") -> str:
     """One self-contained HTML page: Meshcat's viewer script, the scene commands, the legend."""
     import base64  # noqa: PLC0415
 
@@ -847,7 +849,8 @@ def static_page(commands: list[bytes], legend: str) -> str:
     # "</script" inside the inlined viewer script would end the element early
     script = script.replace("</script", "<\\/script")
     return _PAGE.format(script=f"<script>\n{script}\n</script>",
-                        start=_REPLAY.format(commands=encoded), legend=legend)
+                        start=_REPLAY.format(commands=encoded), legend=legend,
+                        title=html.escape(title))
 
 
 def _make_bridge(sockets, page_state: dict):
@@ -876,7 +879,8 @@ def _make_bridge(sockets, page_state: dict):
         def get(self):
             self.set_header("Cache-Control", "no-store")
             self.write(_PAGE.format(script='<script src="main.min.js"></script>', start=_CONNECT,
-                                    legend=page_state["legend"]))
+                                    legend=page_state["legend"],
+                                    title=html.escape(page_state["title"])))
 
     class NoIcon(tornado.web.RequestHandler):
         def get(self):
@@ -907,7 +911,8 @@ def _make_bridge(sockets, page_state: dict):
 
         def handle_zmq(self, frames):
             if frames[0] == b"get_scene":
-                page = static_page(_scene_commands(self.tree), page_state["legend"])
+                page = static_page(_scene_commands(self.tree), page_state["legend"],
+                                   page_state["title"])
                 self.zmq_socket.send(page.encode("utf-8"))
             else:
                 super().handle_zmq(frames)
@@ -961,7 +966,7 @@ class _Server:
 
     def __init__(self, port: int | None):
         sockets = _bind(port)
-        self.page_state = {"legend": ""}
+        self.page_state = {"legend": "", "title": "mrr-toolkit viewer"}
         self._ready = threading.Event()
         self._error: BaseException | None = None
         self.bridge = None
@@ -1025,6 +1030,15 @@ def _viewer_class():
         @legend.setter
         def legend(self, text: str) -> None:
             self._server.page_state["legend"] = text
+
+        @property
+        def title(self) -> str:
+            """The page's title (the robot, and the run when one plays)."""
+            return self._server.page_state["title"]
+
+        @title.setter
+        def title(self, text: str) -> None:
+            self._server.page_state["title"] = text
 
         def url(self) -> str:
             return self._server.bridge.web_url

@@ -197,7 +197,9 @@ def test_the_saved_run_carries_its_envelope_and_the_viewer_colours_by_it(tmp_pat
     assert run.envelope is not None and run.envelope.shape == run.e.shape
     assert np.all(np.abs(run.e) <= run.envelope)
     assert run_script(["view", "--run", str(run_file), "--export", str(page)]).code == 0
-    assert "its certified envelope" in page.read_text(encoding="utf-8")
+    text = page.read_text(encoding="utf-8")
+    assert "its certified envelope" in text
+    assert "<title>paper_planar3: run of 1 s - mrr-toolkit viewer</title>" in text
 
 
 @pytest.mark.parametrize("rate", ["1000", "5000"])
