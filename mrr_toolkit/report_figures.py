@@ -280,28 +280,43 @@ def draw_sensors(fig, t, tau_s, tau_s_meas, names) -> None:
 @with_rc
 def sweep_figure(parameter: str, unit: str, values, t_runs, e_runs, joint: int, names,
                  max_errors, bounds, display_scale: float = 1.0, display_unit: str = "") -> str:
-    """Left: e(t) of joint ``joint`` for every value (Fig. 3-5); right: max|e| of every joint
-    against the value, with its predicted bound at that value (``bounds[k][i]``, dashed)."""
+    """Left: the sensor-induced error e(t) - e_ideal(t) of joint ``joint`` for every value but
+    the first when that is 0 (the ideal sensor; else e(t) itself), like the paper's Fig. 3-5
+    lower panels: the curves of e alone would overlay; right: max|e| of every joint against the
+    value, with its certified bound at that value (``bounds[k][i]``, dashed)."""
     from matplotlib import colormaps  # noqa: PLC0415
 
     cmap = colormaps["viridis"]
-    fig = _figure(7.6, 3.0)
+    fig = _figure(7.6, 3.3)
     left, right = fig.subplots(1, 2, width_ratios=(1.35, 1))
-    every_e = [float(np.max(np.abs(e[:, joint]))) for e in e_runs if len(e)]
-    scale, aunit = _scale(every_e + [b[joint] for b in bounds if b[joint] is not None])
+    relative = len(values) > 1 and values[0] == 0 and len(e_runs[0]) > 0
+    base = e_runs[0][:, joint] if relative else None
+
+    def shown_error(e):
+        if not relative:
+            return e[:, joint]
+        m = min(len(e), len(base))
+        return e[:m, joint] - base[:m]
+
+    curves = [(k, t[:len(shown_error(e))], shown_error(e)) for k, (t, e) in
+              enumerate(zip(t_runs, e_runs)) if len(t) and not (relative and k == 0)]
+    every_e = [float(np.max(np.abs(y))) for _, _, y in curves if len(y)]
+    scale, aunit = _scale(every_e or [1e-9])
     shown = [v * display_scale for v in values]
     label_unit = display_unit or unit
-    for k, (t, e, v) in enumerate(zip(t_runs, e_runs, shown)):
-        if not len(t):
-            continue
-        tt, ee = envelope(t, e[:, joint])
-        left.plot(tt, scale * ee, color=cmap(0.85 * k / max(1, len(values) - 1)),
-                  linewidth=0.9, label=f"{v:g} {label_unit}".strip())
+    for k, t, y in curves:
+        tt, yy = envelope(t, y)
+        left.plot(tt, scale * yy, color=cmap(0.85 * k / max(1, len(values) - 1)),
+                  linewidth=0.9, label=f"{shown[k]:g} {label_unit}".strip())
     left.set_xlabel("t [s]")
-    left.set_ylabel(f"{names[joint]}: e [{aunit}]")
-    left.set_title(f"{names[joint]} with sensor {parameter}", loc="left")
+    what = "e - e_ideal" if relative else "e"
+    left.set_ylabel(f"{names[joint]}: {what} [{aunit}]")
+    left.set_title(f"{names[joint]}: {'sensor-induced error' if relative else 'error'} with "
+                   f"sensor {parameter}", loc="left")
     left.margins(x=0)
-    left.legend(frameon=False, fontsize=7)
+    left.legend(frameon=False, fontsize=7, ncol=max(1, len(curves)), loc="upper left",
+                bbox_to_anchor=(0.0, -0.2))
+
     def known(x):  # a point that could not be designed is a gap
         return math.nan if x is None else x
 

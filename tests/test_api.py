@@ -222,7 +222,9 @@ def test_progress_counts_every_run_to_the_end(workers):
     steps = len(verdict.run.t)
     assert {total for _, total in seen} == {3 * steps}
     assert seen[-1] == (3 * steps, 3 * steps)
-    assert any(steps < done < 3 * steps for done, _ in seen)  # the samples move it too
+    if workers == 1:  # in-process the samples move it step by step; across processes the
+        # parent polls, and short runs can all finish between two polls
+        assert any(steps < done < 3 * steps for done, _ in seen)
     assert all(a <= b for (a, _), (b, _) in zip(seen, seen[1:]))
 
 
