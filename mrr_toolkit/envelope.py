@@ -302,17 +302,32 @@ def envelope_bytes(K: int, substeps: int, n: int) -> float:
     return float(ENVELOPE_BYTES_PER_SAMPLE) * K * (substeps + 4) * max(n, 1)
 
 
-def _check_memory(K: int, substeps: int, n: int) -> None:
-    """Refuse, before allocating, an envelope that would not fit in half the free memory."""
+def _available_memory() -> float | None:
+    """Memory a new allocation can have [bytes]: Linux's MemAvailable (free plus reclaimable
+    cache), else the free pages, else None (unknown: no check)."""
     import os  # noqa: PLC0415
 
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024.0
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return float(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def _check_memory(K: int, substeps: int, n: int) -> None:
+    """Refuse, before allocating, an envelope that would not fit in half the free memory."""
     from .errors import LimitError  # noqa: PLC0415
     from .limits import human_bytes  # noqa: PLC0415
 
     need = envelope_bytes(K, substeps, n)
-    try:
-        free = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (ValueError, OSError, AttributeError):
+    free = _available_memory()
+    if free is None:
         return
     if need > 0.5 * free:
         raise LimitError(None, "duration * rate", K - 1,
