@@ -45,15 +45,14 @@ from typing import NamedTuple
 import numpy as np
 
 from .catalog import FRICTION_NAMES, SensorSpec
-from .coupling import chain_constants, coupling_terms, pair_indices, triple_indices
 from .envelope import MARGIN, Certificate, EnvelopeProblem, joint_loop
 from .errors import ConfigError, InfeasibleError
 from .friction import linearisation_remainder_bound, parameter_split, regressor_bounds
 from .gains import PAPER_GAINS, Channel, Gains, auto_gains, epsilon_of, gains_at_lambda
 from .gains import robust_gain
 from .gains import lambda_ceiling, loop_gain_ceiling
-from .intervals import certified_ranges
 from .model import RobotModel
+from .property1 import Property1, property1
 from .sensor_load import reference_sensor_load
 from .trajectory import CosineReference
 
@@ -201,37 +200,6 @@ class BoundsReport:
                     "envelope": cert.summary()},
                 "joints": [j.as_dict() for j in self.joints],
                 "sensor_load": [s.as_dict() for s in self.sensor_load]}
-
-
-@dataclass(frozen=True)
-class Property1:
-    """Coupling-term ranges of a whole robot over its joint-limit box."""
-
-    pairs: tuple
-    triples: tuple
-    actual: tuple[np.ndarray, np.ndarray]
-    nominal: tuple[np.ndarray, np.ndarray]
-    error: tuple[np.ndarray, np.ndarray]
-    sampled: tuple[np.ndarray, np.ndarray]
-
-
-def property1(robot: RobotModel, samples: int = 20000, seed: int = 0, budget: int = 4096):
-    """Certified and sampled ranges of all coupling terms over the joint-limit box."""
-    chain = chain_constants(robot)
-    lo, hi = robot.lower, robot.upper
-    actual = certified_ranges(chain, lo, hi, "actual", budget)
-    nominal = certified_ranges(chain, lo, hi, "nominal", budget)
-    error = certified_ranges(chain, lo, hi, "error", budget)
-    # One stream per joint, so that adding a module on top leaves the samples below unchanged.
-    q = np.column_stack([np.random.default_rng((seed, j)).uniform(lo[j], hi[j], samples)
-                         for j in range(robot.n)])
-    terms = coupling_terms(chain, q)
-    dot_s = np.c_[terms.dot.min(axis=0), terms.dot.max(axis=0)] if terms.dot.size else \
-        np.zeros((0, 2))
-    tri_s = np.c_[terms.triple.min(axis=0), terms.triple.max(axis=0)] if terms.triple.size else \
-        np.zeros((0, 2))
-    return Property1(pair_indices(robot.n), triple_indices(robot.n), actual, nominal, error,
-                     (dot_s, tri_s))
 
 
 def _term(lower, nominal, actual, sampled, error) -> TermRange:
