@@ -54,7 +54,8 @@ def shoot(browser, name: str, q, out: Path) -> Path:
 
     from mrr_toolkit.commands import load_robot
     from mrr_toolkit.model import RobotModel
-    from mrr_toolkit.view import CAMERA_FOV_DEG, _write_bytes_atomic, open_viewer, show_robot
+    from mrr_toolkit.files import write_atomic_bytes
+    from mrr_toolkit.view import CAMERA_FOV_DEG, open_viewer, show_robot
 
     robot = RobotModel.from_config(load_robot(name))
     with open_viewer(port=0) as vis:
@@ -71,7 +72,7 @@ def shoot(browser, name: str, q, out: Path) -> Path:
     buffer = io.BytesIO()
     image.save(buffer, format="PNG", optimize=True)
     path = out / f"view_{name}.png"
-    _write_bytes_atomic(path, buffer.getvalue())
+    write_atomic_bytes(path, buffer.getvalue())
     return path
 
 
