@@ -1,10 +1,10 @@
 """The Meshcat viewer: a robot with its joint axes z_j and rotor axes z_mi, runs played back.
 
 One module per job: :mod:`.runfile` (the run-file format), :mod:`.axes` (where the axis arrows
-go), :mod:`.shapes` (the Meshcat objects drawn), :mod:`.scene` (:func:`show_robot`),
-:mod:`.playback` (:func:`animate_run`), :mod:`.camera`, :mod:`.page` (the HTML page and its
-legend), :mod:`.server` (:func:`open_viewer`, on 127.0.0.1) and :mod:`.command`
-(``mrr-config view``). Meshcat and Pinocchio are imported on first use.
+go), :mod:`.shapes` (the Meshcat objects drawn), :mod:`.scene` (:func:`show_robot` and the
+legend), :mod:`.playback` (:func:`animate_run`), :mod:`.camera`, :mod:`.page` (the HTML page),
+:mod:`.server` (:func:`open_viewer`, on 127.0.0.1) and :mod:`.command` (``mrr-config view``).
+Meshcat and Pinocchio are imported on first use.
 """
 
 from __future__ import annotations
@@ -13,11 +13,12 @@ from ..cli_args import DEFAULT_PORT, HOST, add_view_arguments
 from .axes import DEFAULT_EXAGGERATION, ArrowStyle, AxisArrows, axis_arrows
 from .camera import CAMERA_DIRECTION, CAMERA_FOV_DEG, frame_camera, set_camera, style_scene
 from .command import view_command
-from .page import legend_html, static_page
+from .page import static_page
 from .playback import DEFAULT_FPS, ERROR_COLOR, animate_run
 from .runfile import (MAX_FRAMES, RUN_KEYS, RUN_OPTIONAL_KEYS, Run, check_run_matches, load_run,
                       run_file_bytes, save_run)
-from .scene import JOINT_AXES_NODE, ROBOT_NODE, ROTOR_AXES_NODE, RobotScene, show_robot
+from .scene import (JOINT_AXES_NODE, ROBOT_NODE, ROTOR_AXES_NODE, RobotScene, legend_html,
+                    show_robot)
 from .server import ViewerError, check_port, export_html, open_viewer
 from .shapes import JOINT_AXIS_COLOR, ROTOR_AXIS_COLOR
 

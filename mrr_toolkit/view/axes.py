@@ -51,7 +51,7 @@ def axis_arrows(robot, q, exaggeration: float = DEFAULT_EXAGGERATION) -> AxisArr
     if not (math.isfinite(exaggeration) and exaggeration >= 0):
         raise ConfigError(None, "exaggeration", exaggeration, "a finite factor >= 0 (1 = true "
                                                               "scale)")
-    q = _check_q(robot, q)
+    q = check_q(robot, q)
     data = robot.model.createData()
     pin.framesForwardKinematics(robot.model, data, q)
     n = robot.n
@@ -85,7 +85,7 @@ def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.linalg.norm(v)
 
 
-def _check_q(robot, q) -> np.ndarray:
+def check_q(robot, q) -> np.ndarray:
     q = np.asarray(q, dtype=float)
     if q.shape != (robot.n,) or not np.all(np.isfinite(q)):
         raise ConfigError(None, "q", q.tolist(), f"{robot.n} finite joint angles [rad] for "

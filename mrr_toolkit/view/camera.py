@@ -12,8 +12,6 @@ import math
 
 import numpy as np
 
-from .axes import _unit
-
 BACKGROUND_TOP = (0.93, 0.95, 0.97)  # RGB 0-1, the background gradient of the page
 BACKGROUND_BOTTOM = (0.60, 0.64, 0.70)
 CAMERA_DIRECTION = (0.45, -1.0, 1.05)  # from the target towards the camera, world frame
@@ -75,3 +73,6 @@ def style_scene(vis) -> None:
     vis["/Background"].set_property("bottom_color", list(BACKGROUND_BOTTOM))
     vis["/Axes"].set_property("visible", False)
 
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.linalg.norm(v)

@@ -5,50 +5,6 @@ from __future__ import annotations
 
 import html
 from pathlib import Path
-from typing import TYPE_CHECKING
-
-from .shapes import JOINT_AXIS_COLOR, ROTOR_AXIS_COLOR
-
-if TYPE_CHECKING:
-    from .runfile import Run
-    from .scene import RobotScene
-
-
-def legend_html(robot, scene: RobotScene, run: Run | None = None, error_scale: float = 0.0,
-                fps: float = 0.0, by_envelope: bool = False) -> str:
-    """The legend overlaid on the page: colours of the arrows, exaggeration, error colouring."""
-    e = html.escape
-
-    def swatch(color: int) -> str:
-        return (f'<span style="display:inline-block;width:22px;height:6px;margin-right:6px;'
-                f'vertical-align:middle;background:#{color:06x}"></span>')
-
-    lines = [f"<b>{e(robot.name)}</b>",
-             f"{swatch(JOINT_AXIS_COLOR)}joint axes z<sub>j</sub> &nbsp; "
-             f"{swatch(ROTOR_AXIS_COLOR)}rotor axes z<sub>mi</sub>",
-             "faint where hidden by the robot"]
-    tilted = [f"{n} {d:.2g}&deg;" for n, d in zip(robot.joint_names, scene.misalignment_deg)
-              if d > 1e-9]
-    if tilted:
-        lines.append(f"rotor tilt from design drawn &times;{scene.exaggeration:g}: "
-                     f"{', '.join(tilted)}")
-    if run is not None:
-        lines.append(f"run {run.duration:g} s at {fps:.3g} frames/s; time slider in<br>"
-                     "Open Controls &gt; Animations &gt; default &gt; time")
-        if error_scale > 0:
-            bar = ('<span style="display:inline-block;width:60px;height:8px;margin:0 6px;'
-                   'vertical-align:middle;background:linear-gradient(90deg,#bfc7d1,#ff0000)">'
-                   '</span>')
-            if by_envelope:
-                lines.append(f"link colour: |e<sub>i</sub>| 0{bar}its certified envelope")
-            else:
-                lines.append(f"link colour: |e<sub>i</sub>| 0{bar}{error_scale * 1e3:.3g} mrad")
-    body = "<br>".join(lines)
-    return (f'<div id="mrr-legend" style="position:absolute;left:10px;top:10px;z-index:10;'
-            f'padding:6px 9px;background:rgba(255,255,255,0.85);border-radius:4px;'
-            f'font:12px/1.4 sans-serif;color:#222;pointer-events:none">{body}</div>')
-
-
 
 _PAGE = """<!DOCTYPE html>
 <html>
@@ -81,7 +37,7 @@ _REPLAY = """(function () {{
 }})();"""
 
 
-def _scene_commands(tree) -> list[bytes]:
+def scene_commands(tree) -> list[bytes]:
     """The stored scene as Meshcat commands: every node's object, properties and transform, then
     the animations.
 
@@ -101,6 +57,12 @@ def _scene_commands(tree) -> list[bytes]:
         if node.animation is not None:
             animations.append(node.animation)
     return scene + animations
+
+
+def live_page(legend: str, title: str) -> str:
+    """The page the server serves: Meshcat's viewer script from the server, connected to it."""
+    return _PAGE.format(script='<script src="main.min.js"></script>', start=_CONNECT,
+                        legend=legend, title=html.escape(title))
 
 
 def static_page(commands: list[bytes], legend: str, title: str = "mrr-toolkit viewer") -> str:

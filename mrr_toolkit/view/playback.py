@@ -16,12 +16,11 @@ import numpy as np
 from ..errors import ConfigError
 from .axes import DEFAULT_EXAGGERATION, axis_arrows
 from .camera import frame_camera, style_scene
-from .page import legend_html
 from .runfile import MAX_FRAMES, Run, check_run_matches
-from .scene import (JOINT_AXES_NODE, ROBOT_NODE, ROTOR_AXES_NODE, RobotScene, _scene_points,
-                    show_robot)
-from .server import _own
-from .shapes import _pose
+from .scene import (JOINT_AXES_NODE, ROBOT_NODE, ROTOR_AXES_NODE, RobotScene, legend_html,
+                    scene_points, show_robot)
+from .server import is_own_viewer
+from .shapes import pose
 
 DEFAULT_FPS = 30.0
 ERROR_COLOR = (1.0, 0.0, 0.0)  # links blend towards this at the run's largest tracking error
@@ -52,7 +51,7 @@ def animate_run(vis, robot, run: Run, color_by_error: bool = True,
 
     scene = show_robot(vis, robot, qs[0], exaggeration, camera=False)
     style_scene(vis)
-    frame_camera(vis, _scene_points(robot, qs[:: max(1, frames // 60)], scene.style))
+    frame_camera(vis, scene_points(robot, qs[:: max(1, frames // 60)], scene.style))
     error_scale = 0.0
     by_envelope = color_by_error and run.e is not None and run.envelope is not None
     if color_by_error and run.e is not None:
@@ -77,9 +76,9 @@ def animate_run(vis, robot, run: Run, color_by_error: bool = True,
                 frame[f"{ROBOT_NODE}/visuals/{g.name}"].set_transform(T)
             for i, name in enumerate(robot.joint_names):
                 frame[JOINT_AXES_NODE][name].set_transform(
-                    _pose(arrows.joint_origin[i], arrows.joint_axis[i]))
+                    pose(arrows.joint_origin[i], arrows.joint_axis[i]))
                 frame[ROTOR_AXES_NODE][name].set_transform(
-                    _pose(arrows.rotor_origin[i], arrows.rotor_axis[i]))
+                    pose(arrows.rotor_origin[i], arrows.rotor_axis[i]))
             if error_scale > 0:
                 for i, names in enumerate(scene.link_geometries):
                     s = min(1.0, es[k, i] / error_scale)
@@ -88,7 +87,7 @@ def animate_run(vis, robot, run: Run, color_by_error: bool = True,
                         frame[f"{ROBOT_NODE}/visuals/{g}/<object>"].set_property(
                             "material.color", "color", [float(c) for c in rgb])
     vis.set_animation(anim, play=play, repetitions=1)
-    if _own(vis):
+    if is_own_viewer(vis):
         vis.legend = legend_html(robot, scene, run, error_scale, rate, by_envelope)
         vis.title = f"{robot.name}: run of {run.duration:g} s - mrr-toolkit viewer"
     return scene

@@ -16,16 +16,20 @@ Meshcat's control panel (Open Controls > Scene > meshcat) toggles each group.
 
 from __future__ import annotations
 
+import html
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .axes import DEFAULT_EXAGGERATION, ArrowStyle, AxisArrows, _check_q, axis_arrows
+from .axes import DEFAULT_EXAGGERATION, ArrowStyle, AxisArrows, axis_arrows, check_q
 from .camera import frame_camera, style_scene
-from .page import legend_html
-from .server import _own
-from .shapes import (JOINT_AXIS_COLOR, ROTOR_AXIS_COLOR, _draw_arrow, _label_class, _pose)
+from .server import is_own_viewer
+from .shapes import JOINT_AXIS_COLOR, ROTOR_AXIS_COLOR, draw_arrow, label_class, pose
+
+if TYPE_CHECKING:
+    from .runfile import Run
 
 ROBOT_NODE = "robot"
 JOINT_AXES_NODE = "joint axes"
@@ -63,7 +67,7 @@ def show_robot(vis, robot, q=None, exaggeration: float = DEFAULT_EXAGGERATION,
     import pinocchio as pin  # noqa: PLC0415
     from pinocchio.visualize import MeshcatVisualizer  # noqa: PLC0415
 
-    q = np.zeros(robot.n) if q is None else _check_q(robot, q)
+    q = np.zeros(robot.n) if q is None else check_q(robot, q)
     arrows = axis_arrows(robot, q, exaggeration)
     for node in (ROBOT_NODE, JOINT_AXES_NODE, ROTOR_AXES_NODE):
         vis[node].delete()
@@ -75,12 +79,12 @@ def show_robot(vis, robot, q=None, exaggeration: float = DEFAULT_EXAGGERATION,
 
     style = ArrowStyle.for_robot(robot)
     for name in robot.joint_names:
-        _draw_arrow(vis[JOINT_AXES_NODE][name], style.joint_length, style.joint_radius,
+        draw_arrow(vis[JOINT_AXES_NODE][name], style.joint_length, style.joint_radius,
                     JOINT_AXIS_COLOR)
         label = vis[JOINT_AXES_NODE][name]["label"]
-        label.set_object(_label_class()(name, style.label_size))
-        label.set_transform(_pose([0.0, 0.0, style.label_height()], [0.0, 0.0, 1.0]))
-        _draw_arrow(vis[ROTOR_AXES_NODE][name], style.rotor_length, style.rotor_radius,
+        label.set_object(label_class()(name, style.label_size))
+        label.set_transform(pose([0.0, 0.0, style.label_height()], [0.0, 0.0, 1.0]))
+        draw_arrow(vis[ROTOR_AXES_NODE][name], style.rotor_length, style.rotor_radius,
                     ROTOR_AXIS_COLOR)
     _place_arrows(vis, robot, arrows)
 
@@ -95,8 +99,8 @@ def show_robot(vis, robot, q=None, exaggeration: float = DEFAULT_EXAGGERATION,
     scene = RobotScene(viz, style, float(exaggeration), link_geoms, colors, mis)
     if camera:
         style_scene(vis)
-        frame_camera(vis, _scene_points(robot, q[None, :], style))
-    if _own(vis):
+        frame_camera(vis, scene_points(robot, q[None, :], style))
+    if is_own_viewer(vis):
         vis.legend = legend_html(robot, scene)
         vis.title = f"{robot.name} - mrr-toolkit viewer"
     return scene
@@ -104,13 +108,13 @@ def show_robot(vis, robot, q=None, exaggeration: float = DEFAULT_EXAGGERATION,
 
 def _place_arrows(vis, robot, arrows: AxisArrows) -> None:
     for i, name in enumerate(robot.joint_names):
-        vis[JOINT_AXES_NODE][name].set_transform(_pose(arrows.joint_origin[i],
+        vis[JOINT_AXES_NODE][name].set_transform(pose(arrows.joint_origin[i],
                                                        arrows.joint_axis[i]))
-        vis[ROTOR_AXES_NODE][name].set_transform(_pose(arrows.rotor_origin[i],
+        vis[ROTOR_AXES_NODE][name].set_transform(pose(arrows.rotor_origin[i],
                                                        arrows.rotor_axis[i]))
 
 
-def _scene_points(robot, qs: np.ndarray, style: ArrowStyle) -> np.ndarray:
+def scene_points(robot, qs: np.ndarray, style: ArrowStyle) -> np.ndarray:
     """Points the camera must see: every frame origin and arrow tip over the configurations."""
     import pinocchio as pin  # noqa: PLC0415
 
@@ -126,3 +130,37 @@ def _scene_points(robot, qs: np.ndarray, style: ArrowStyle) -> np.ndarray:
                       * a.joint_axis)
     return np.array(points)
 
+
+def legend_html(robot, scene: RobotScene, run: Run | None = None, error_scale: float = 0.0,
+                fps: float = 0.0, by_envelope: bool = False) -> str:
+    """The legend overlaid on the page: colours of the arrows, exaggeration, error colouring."""
+    e = html.escape
+
+    def swatch(color: int) -> str:
+        return (f'<span style="display:inline-block;width:22px;height:6px;margin-right:6px;'
+                f'vertical-align:middle;background:#{color:06x}"></span>')
+
+    lines = [f"<b>{e(robot.name)}</b>",
+             f"{swatch(JOINT_AXIS_COLOR)}joint axes z<sub>j</sub> &nbsp; "
+             f"{swatch(ROTOR_AXIS_COLOR)}rotor axes z<sub>mi</sub>",
+             "faint where hidden by the robot"]
+    tilted = [f"{n} {d:.2g}&deg;" for n, d in zip(robot.joint_names, scene.misalignment_deg)
+              if d > 1e-9]
+    if tilted:
+        lines.append(f"rotor tilt from design drawn &times;{scene.exaggeration:g}: "
+                     f"{', '.join(tilted)}")
+    if run is not None:
+        lines.append(f"run {run.duration:g} s at {fps:.3g} frames/s; time slider in<br>"
+                     "Open Controls &gt; Animations &gt; default &gt; time")
+        if error_scale > 0:
+            bar = ('<span style="display:inline-block;width:60px;height:8px;margin:0 6px;'
+                   'vertical-align:middle;background:linear-gradient(90deg,#bfc7d1,#ff0000)">'
+                   '</span>')
+            if by_envelope:
+                lines.append(f"link colour: |e<sub>i</sub>| 0{bar}its certified envelope")
+            else:
+                lines.append(f"link colour: |e<sub>i</sub>| 0{bar}{error_scale * 1e3:.3g} mrad")
+    body = "<br>".join(lines)
+    return (f'<div id="mrr-legend" style="position:absolute;left:10px;top:10px;z-index:10;'
+            f'padding:6px 9px;background:rgba(255,255,255,0.85);border-radius:4px;'
+            f'font:12px/1.4 sans-serif;color:#222;pointer-events:none">{body}</div>')

@@ -11,7 +11,6 @@ import asyncio
 import contextlib
 import errno
 import functools
-import html
 import io
 import socket
 import threading
@@ -22,7 +21,7 @@ from ..cli_args import DEFAULT_PORT, HOST
 from ..errors import ConfigError, MRRError
 from ..files import write_atomic_bytes
 from ..limits import PORT_MAX, PORT_MIN
-from .page import _CONNECT, _PAGE, _scene_commands, static_page
+from .page import live_page, scene_commands, static_page
 
 PORT_TRIES = 100
 
@@ -69,9 +68,7 @@ def _make_bridge(sockets, page_state: dict):
     class Page(tornado.web.RequestHandler):
         def get(self):
             self.set_header("Cache-Control", "no-store")
-            self.write(_PAGE.format(script='<script src="main.min.js"></script>', start=_CONNECT,
-                                    legend=page_state["legend"],
-                                    title=html.escape(page_state["title"])))
+            self.write(live_page(page_state["legend"], page_state["title"]))
 
     class NoIcon(tornado.web.RequestHandler):
         def get(self):
@@ -97,12 +94,12 @@ def _make_bridge(sockets, page_state: dict):
             self.web_url = f"http://{HOST}:{port}/static/"
 
         def send_scene(self, websocket):
-            for command in _scene_commands(self.tree):
+            for command in scene_commands(self.tree):
                 websocket.write_message(command, binary=True)
 
         def handle_zmq(self, frames):
             if frames[0] == b"get_scene":
-                page = static_page(_scene_commands(self.tree), page_state["legend"],
+                page = static_page(scene_commands(self.tree), page_state["legend"],
                                    page_state["title"])
                 self.zmq_socket.send(page.encode("utf-8"))
             else:
@@ -253,7 +250,7 @@ def _viewer_class():
     return _Viewer
 
 
-def _own(vis) -> bool:
+def is_own_viewer(vis) -> bool:
     """Whether ``vis`` came from :func:`open_viewer` (and so has a page legend)."""
     return _viewer_class.cache_info().currsize > 0 and isinstance(vis, _viewer_class())
 

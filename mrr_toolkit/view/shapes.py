@@ -12,7 +12,7 @@ ROTOR_AXIS_COLOR = 0xE0148C  # magenta, the family of the rotors' own URDF colou
 HIDDEN_ARROW_OPACITY = 0.35  # the faint copy of each arrow, seen through the links
 
 
-def _pose(origin: np.ndarray, z_axis: np.ndarray) -> np.ndarray:
+def pose(origin: np.ndarray, z_axis: np.ndarray) -> np.ndarray:
     """4x4 transform whose z axis is ``z_axis`` and whose origin is ``origin``."""
     from ..catalog import rotation_z_to  # noqa: PLC0415
 
@@ -34,7 +34,7 @@ def _placed_cylinder(length: float, radius_top: float, radius_bottom: float, z0:
     return cyl
 
 
-def _draw_arrow(node, length: float, radius: float, color: int) -> None:
+def draw_arrow(node, length: float, radius: float, color: int) -> None:
     """An arrow along the local +z axis of ``node``: shaft and cone head, ``length`` in all.
 
     Drawn twice: solid where nothing is in front of it, and as a faint copy where the robot hides
@@ -76,7 +76,7 @@ def _ordered_mesh_class():
 
 
 @functools.cache
-def _label_class():
+def label_class():
     import meshcat.geometry as mg  # noqa: PLC0415
 
     class SpriteMaterial(mg.GenericMaterial):
