@@ -61,6 +61,7 @@ def add_verify_arguments(p) -> None:
     p.add_argument("--report", default=None, metavar="DIR",
                    help="also write the bound report of this scenario into DIR (as "
                         "`mrr-config report`)")
+    add_scheduler_argument(p)
     p.add_argument("--view", action="store_true", help="open the Meshcat view of the run")
     p.add_argument("--no-open", action="store_true", help="with --view: print the URL only")
     p.add_argument("--port", type=int, default=None, help="with --view: web port")
@@ -77,3 +78,30 @@ def add_view_arguments(parser: argparse.ArgumentParser) -> None:
                         help="do not open a web browser; just print the URL")
     parser.add_argument("--port", type=int, default=None, metavar="P",
                         help=f"web port on {HOST} (default: first free from {DEFAULT_PORT})")
+
+
+def add_scheduler_argument(p) -> None:
+    """Add ``--scheduler ADDRESS``: run the parallel work on an existing Dask cluster."""
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run the parallel work on the Dask cluster whose scheduler is at "
+                        "ADDRESS (tcp://HOST:PORT, or a --scheduler-file); default: local "
+                        "processes, one per core")
+
+
+def add_explore_arguments(p) -> None:
+    """Add the arguments of ``mrr-config explore``."""
+    p.add_argument("spec", metavar="SPEC.yaml",
+                   help="the design space and the task (see urdf/explore/*.yaml)")
+    p.add_argument("-o", "--output", required=True, metavar="DIR",
+                   help="folder of the exploration: candidates.csv, explore.html, explore.json, "
+                        "front.png, configs/ (created; a run there with the same spec resumes)")
+    add_scheduler_argument(p)
+    p.add_argument("--workers", type=int_option, default=None, metavar="N",
+                   help="local worker processes (default: one per core; ignored with "
+                        "--scheduler)")
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("--resume", dest="fresh", action="store_false", default=False,
+                       help="skip the candidates a previous run of the same spec in DIR "
+                            "finished (default)")
+    group.add_argument("--fresh", dest="fresh", action="store_true",
+                       help="forget a previous run in DIR and evaluate every candidate again")

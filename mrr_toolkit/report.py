@@ -34,7 +34,6 @@ import json
 import os
 import sys
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -283,11 +282,13 @@ def _sweep_run(scenario: Scenario):
 
 
 def sensor_sweep(s: Scenario, overrides: dict, on_done: Callable[[], None] | None = None,
-                 workers: int | None = None):
+                 workers: int | None = None, executor=None):
     """Verify the scenario with every module's sensor ripple, nonlinearity, delay replaced by each
     value of :data:`SWEEP`, as ``mrr-config verify --sensor-ripple X`` does (gains and bounds
     derived for that sensor; a point whose gains cannot be designed is reported ``infeasible``
-    with the reason). Returns (JSON-ready summary, time series)."""
+    with the reason). The points run on ``executor`` (a :class:`mrr_toolkit.executor.Executor`,
+    e.g. a Dask cluster), else on ``workers`` local processes. Returns (JSON-ready summary,
+    time series)."""
     jobs = []
     for axis in SWEEP:
         for v in axis.values:
@@ -295,17 +296,23 @@ def sensor_sweep(s: Scenario, overrides: dict, on_done: Callable[[], None] | Non
             jobs.append(parse_scenario(s.config, {**overrides, "sensor": sensor}))
     workers = workers or max(1, min(os.cpu_count() or 1, len(jobs)))
     results = []
-    if workers == 1:
+    if workers == 1 and executor is None:
         for job in jobs:
             results.append(_sweep_run(job))
             if on_done:
                 on_done()
     else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            for r in pool.map(_sweep_run, jobs):
+        from .executor import LocalExecutor  # noqa: PLC0415
+
+        pool = executor if executor is not None else LocalExecutor(workers)
+        try:
+            for r in pool.map(_sweep_run, jobs, in_flight=len(jobs)):
                 results.append(r)
                 if on_done:
                     on_done()
+        finally:
+            if executor is None:
+                pool.close()
     names = list(s.config.joint_names)
     summary, series, k = [], {}, 0
     for axis in SWEEP:
@@ -443,11 +450,13 @@ def commands_for(config_arg: str | None, catalog: str | None, s: Scenario,
 # ------------------------------------------------------------------------------------ build
 def build_report(config_arg: str | None, catalog: str | None = None, samples: int = 0,
                  sensor_sweep_on: bool = False, overrides: dict | None = None,
-                 progress: Callable[[str, float], None] | None = None) -> tuple[Report, Verdict]:
+                 progress: Callable[[str, float], None] | None = None,
+                 executor=None) -> tuple[Report, Verdict]:
     """Run everything the report shows; returns (Report, Verdict of the nominal scenario).
 
     ``overrides`` are scenario overrides as for ``load_scenario`` (e.g. ``{"duration": 2.0}``);
-    ``progress(stage, fraction)`` is called as the work advances (fraction 0 to 1).
+    ``progress(stage, fraction)`` is called as the work advances (fraction 0 to 1);
+    ``executor`` (:class:`mrr_toolkit.executor.Executor`) runs the drawn samples and the sweep.
     """
     overrides = dict(overrides or {})
     if not isinstance(samples, int) or samples < 0:
@@ -468,14 +477,15 @@ def build_report(config_arg: str | None, catalog: str | None = None, samples: in
             progress("simulating", min(1.0, (done[0] + weights["verify"] * k / steps) / total))
 
     step("simulating", 0.0)
-    verdict, setup, run = verify(s, samples=samples, progress=sim_progress)
+    verdict, setup, run = verify(s, samples=samples, progress=sim_progress, executor=executor)
     step("verified", weights["verify"])
     verdict_d, bounds_d = verdict.as_dict(), setup.bounds.as_dict()
     sweep, series = None, None
     if sensor_sweep_on:
         runs = sum(len(a.values) for a in SWEEP)
         sweep, series = sensor_sweep(s, overrides, lambda: step("sensor sweep",
-                                                                weights["sweep"] / runs))
+                                                                weights["sweep"] / runs),
+                                     executor=executor)
     reconf = reconfiguration(s, bounds_d)
     step("reconfiguration", weights["reconfiguration"])
     notes = []
@@ -598,13 +608,16 @@ def write_report(report: Report, out_dir: Path | str, inputs=()) -> list[Path]:
 
 def report_command(config: str | None, catalog: str | None, out_dir: str, samples: int = 0,
                    sensor_sweep: bool = False, overrides: dict | None = None,
-                   outputs: Outputs | None = None, slot=None, quiet: bool = False) -> Verdict:
+                   outputs: Outputs | None = None, slot=None, quiet: bool = False,
+                   scheduler: str | None = None) -> Verdict:
     """``mrr-config report``: build the report and write it into ``out_dir``; returns the verdict.
 
     Bad input (an output that is a file, a missing parent folder, a bad configuration) raises
     :class:`MRRError` before anything is written. With ``outputs`` and its declared ``slot``, the
     files are only handed to it (the caller commits them together with its other outputs). A
-    progress bar goes to stderr when it is a terminal, unless ``quiet``.
+    progress bar goes to stderr when it is a terminal, unless ``quiet``. ``scheduler``: the
+    address of a Dask scheduler that runs the drawn samples and the sweep (default: local
+    processes).
     """
     from .resources import resolve_config  # noqa: PLC0415
 
@@ -625,13 +638,20 @@ def report_command(config: str | None, catalog: str | None, out_dir: str, sample
             bar.n = round(100 * fraction)
             bar.refresh()
 
+    executor = None
     try:
+        if scheduler is not None:
+            from .executor import open_executor  # noqa: PLC0415
+
+            executor = open_executor(scheduler)
         report, verdict = build_report(config, catalog, samples, sensor_sweep, overrides,
-                                       progress)
+                                       progress, executor)
         outputs.put(slot, report_files(report))
         if own:
             outputs.commit()
     finally:
+        if executor is not None:
+            executor.close()
         if bar is not None:
             bar.close()
         if own:

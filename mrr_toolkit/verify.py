@@ -21,7 +21,6 @@ import dataclasses
 import math
 import os
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -338,50 +337,93 @@ def _run_samples(setup: Setup, seeds, report=None) -> list:
 
 
 def _sample_worker(args):
-    """One worker's share of the drawn samples: the setup is rebuilt once from the bounds the
-    parent derived (the certificate is not derived again), then every seed is run on it."""
-    scenario, bounds, seeds, plant, worker = args
-    robot = RobotModel.from_config(scenario.config)
-    setup = Setup(scenario, robot, bounds,
-                  DistributedController.design(robot.modules, bounds, scenario.variant),
-                  scenario_friction(scenario, robot), _sensor_models(scenario, robot), plant)
+    """One task's share of the drawn samples: the worker rebuilds the setup once per
+    configuration from the bounds the parent derived (the certificate is not derived again;
+    it is kept in the worker for the next task of the same run), then runs every seed."""
+    from .executor import worker_cache  # noqa: PLC0415
+
+    token, scenario, bounds, seeds, plant, worker = args
+
+    def make() -> Setup:
+        robot = RobotModel.from_config(scenario.config)
+        return Setup(scenario, robot, bounds,
+                     DistributedController.design(robot.modules, bounds, scenario.variant),
+                     scenario_friction(scenario, robot), _sensor_models(scenario, robot), plant)
+
+    setup = worker_cache(("verify-setup", token), make)
     queue = _progress_queue
     report = None if queue is None else (lambda done: queue.put((worker, done)))
     return _run_samples(setup, seeds, report)
 
 
-def _samples_in_parallel(setup: Setup, seeds: list, workers: int, plant: str, progress) -> list:
-    """The runs of ``seeds`` over ``workers`` processes, one chunk each; in seed order.
+def _samples_in_parallel(setup: Setup, seeds: list, workers: int, plant: str, progress,
+                         executor=None) -> list:
+    """The runs of ``seeds`` over ``workers`` processes, one chunk each, or on ``executor``
+    (a :class:`mrr_toolkit.executor.Executor`: a Dask cluster gets several chunks per worker,
+    each worker preparing the setup once); in seed order whatever the split.
     ``progress(steps)`` is called from this process with the control samples simulated by all
-    workers so far."""
+    workers so far (as they advance on local processes, per finished chunk on Dask)."""
     import multiprocessing  # noqa: PLC0415
     import queue as queues  # noqa: PLC0415
-    from concurrent.futures import FIRST_COMPLETED, wait  # noqa: PLC0415
+    import uuid  # noqa: PLC0415
 
-    ctx = multiprocessing.get_context()
-    q = ctx.Queue() if progress is not None else None
-    chunks = [(setup.scenario, setup.bounds, seeds[w::workers], plant, w) for w in range(workers)]
-    done = [0] * workers
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker,
-                             initargs=(q,)) as pool:
-        futures = [pool.submit(_sample_worker, c) for c in chunks]
+    from .executor import LocalExecutor  # noqa: PLC0415
+
+    token = uuid.uuid4().hex
+    steps = int(round(setup.scenario.duration * setup.scenario.rate)) + 1
+    q = None
+    own = executor is None
+    if own:
+        q = multiprocessing.get_context().Queue() if progress is not None else None
+        executor = LocalExecutor(workers, initializer=_init_worker, initargs=(q,))
+    parts = executor.workers if executor.kind == "local" else 4 * executor.workers
+    parts = max(1, min(parts, len(seeds)))
+    chunks = [(token, setup.scenario, setup.bounds, seeds[w::parts], plant, w)
+              for w in range(parts)]
+    done = [0] * parts
+    results = [None] * parts
+    try:
+        futures = {executor.submit(_sample_worker, c): w for w, c in enumerate(chunks)}
         pending = set(futures)
         while pending:
-            finished, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+            finished, pending = _wait(executor, pending)
+            for f in finished:
+                w = futures[f]
+                results[w] = f.result()
+                done[w] = steps * len(chunks[w][3])
             if q is not None:
                 while True:
                     try:
-                        w, steps = q.get_nowait()
+                        w, n = q.get_nowait()
                     except queues.Empty:
                         break
-                    done[w] = max(done[w], steps)
+                    done[w] = max(done[w], n)
+            if progress is not None:
                 progress(sum(done))
-        results = [f.result() for f in futures]
+    finally:
+        if own:
+            executor.close()
     ordered = [None] * len(seeds)
     for w, chunk in enumerate(results):
         for k, result in enumerate(chunk):
-            ordered[w + k * workers] = result
+            ordered[w + k * parts] = result
     return ordered
+
+
+def _wait(executor, pending: set) -> tuple[set, set]:
+    """The finished futures of ``pending`` (waiting at most 0.2 s, to relay progress)."""
+    if executor.kind == "local":
+        from concurrent.futures import FIRST_COMPLETED, wait  # noqa: PLC0415
+
+        return wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+    from distributed import wait  # noqa: PLC0415
+    from distributed.utils import TimeoutError as DaskTimeout  # noqa: PLC0415
+
+    try:
+        result = wait(list(pending), timeout=0.2, return_when="FIRST_COMPLETED")
+    except (DaskTimeout, TimeoutError):
+        return set(), pending
+    return set(result.done), set(result.not_done)
 
 
 def _merge(all_checks: list, all_reasons: list, n: int) -> tuple:
@@ -400,7 +442,7 @@ def _merge(all_checks: list, all_reasons: list, n: int) -> tuple:
 
 
 def verify(s: Scenario, samples: int = 0, progress=None, workers: int | None = None,
-           plant: str = "pinocchio"):
+           plant: str = "pinocchio", executor=None):
     """Simulate, check, and (with ``samples``) repeat over drawn friction; returns
     (Verdict, Setup, SimResult of the nominal run). ``plant``: ``pinocchio`` (the exact plant
     the certificate models) or ``mujoco`` (the exported MJCF, a cross-check).
@@ -409,8 +451,10 @@ def verify(s: Scenario, samples: int = 0, progress=None, workers: int | None = N
     one and the drawn samples), called as they advance and with ``done == total`` at the end.
     The drawn samples run over ``workers`` processes (default: one per core, at most one per
     sample), each given one chunk of the seeds: it rebuilds the model and controllers once from
-    the bounds derived here and runs its whole chunk. Sample k always has the seed
-    ``seed * 100003 + k``, whatever the number of workers.
+    the bounds derived here and runs its whole chunk. ``executor`` (a
+    :class:`mrr_toolkit.executor.Executor`, e.g. a Dask cluster) runs them instead of local
+    processes. Sample k always has the seed ``seed * 100003 + k``, whatever the number of
+    workers.
     """
     start = time.perf_counter()
     setup = prepare(s, plant=plant)
@@ -433,6 +477,8 @@ def verify(s: Scenario, samples: int = 0, progress=None, workers: int | None = N
     if samples > 0:
         seeds = [s.seed * 100003 + k + 1 for k in range(samples)]
         workers = max(1, min(workers or os.cpu_count() or 1, samples))
+        if executor is not None:
+            workers = max(2, executor.workers)
 
         def report(done):
             if progress is not None:
@@ -442,7 +488,7 @@ def verify(s: Scenario, samples: int = 0, progress=None, workers: int | None = N
             results = _run_samples(setup, seeds, report)
         else:
             results = _samples_in_parallel(setup, seeds, workers, plant,
-                                           report if progress is not None else None)
+                                           report if progress is not None else None, executor)
         for c, r in results:
             all_checks.append(c)
             all_reasons.append(r)

@@ -101,10 +101,17 @@ def verify_command(config, catalog, args) -> tuple[Verdict, SimResult]:
         bar = runs_bar("verify", int(round(scenario.duration * scenario.rate)) + 1,
                        quiet=getattr(args, "quiet", False))
         progress = None if bar is None else bar.update_to
+        executor = None
         try:
+            if getattr(args, "scheduler", None) is not None and args.samples > 0:
+                from .executor import open_executor  # noqa: PLC0415
+
+                executor = open_executor(args.scheduler)
             verdict, _, run = verify(scenario, samples=args.samples, progress=progress,
-                                     plant=_plant(args.plant))
+                                     plant=_plant(args.plant), executor=executor)
         finally:
+            if executor is not None:
+                executor.close()
             if bar is not None:
                 bar.close()
         if json_slot is not None:
@@ -118,7 +125,8 @@ def verify_command(config, catalog, args) -> tuple[Verdict, SimResult]:
             # simulation is deterministic, so its verdict is this one.
             report_command(config, catalog, args.report, args.samples, False,
                            overrides_from(args), outputs=outputs, slot=report_slot,
-                           quiet=getattr(args, "quiet", False))
+                           quiet=getattr(args, "quiet", False),
+                           scheduler=getattr(args, "scheduler", None))
         outputs.commit()
     return verdict, run
 
