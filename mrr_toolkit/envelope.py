@@ -34,6 +34,9 @@ tightest bound a linear argument gives for |w| <= W; nothing assumes a small T.
   the max over the positions); otherwise the pulse counts in every sample of the window;
 * the robust and the adaptive terms as bounded inputs (their help is not credited): |u| <= sum
   rho w min(1, w |r|bound / eps), |v| <= sum w min(projection bound, k T sum |w| |r|bound);
+  except u_u = -rho_f sat(r / eps), whose weight is 1: within its boundary layer it is exactly
+  the linear feedback -(rho_f / eps) r_k, which joins the loop (the kernels have it), and
+  outside it differs from that by (rho_f / eps)(|r| - eps);
 * coupling of the lower joints: I_m (sum |z_mi^T z_j|max |qdd_j| + sum |z_mi^T (z_k x z_j)|max
   |qd_k qd_j|) with their envelopes;
 * the torque sensor (variant ``paper``): nonlinearity, ripple, noise (simulated as a Gaussian
@@ -171,13 +174,15 @@ class Certificate:
 
 @njit(cache=True)
 def _respond(lam, beta, alpha, S, a, frac, L, T, e0, ed0, hist, m_in, e_out, ed_out, acc_out,
-             r_out, dacc_out):
+             r_out, dacc_out, kappa=0.0):
     """Signed response over L samples of the sampled loop (module docstring) from the state
     (e0 [rad], ed0 [rad/s], hist: the error accelerations [rad/s^2] of the last substeps of the
     a + 2 samples before, oldest first), to a unit acceleration disturbance [rad/s^2] during
     substep ``m_in`` of the first sample (none if m_in < 0). ``dacc_out`` (L, S): each
     substep's acceleration less that of the last substep of the sample before (what a sensor
-    reading taken just before the sample misses)."""
+    reading taken just before the sample misses). ``kappa`` [1/s]: the slope of the robust
+    term ``-rho_f sat(r / eps)`` per unit M + mu0, a linear feedback on r_k in its boundary
+    layer."""
     h = T / S
     off = a + 2
     accl = np.zeros(L + off + 1)  # accl[off + j]: acceleration in the last substep of sample j-1
@@ -189,7 +194,8 @@ def _respond(lam, beta, alpha, S, a, frac, L, T, e0, ed0, hist, m_in, e_out, ed_
         ed_out[k, 0] = ed
         va = accl[off + k - a]
         vb = accl[off + k - a - 1]
-        base = beta * (-2.0 * lam * ed - lam * lam * e) + alpha * ((1.0 - frac) * va + frac * vb)
+        base = (beta * (-2.0 * lam * ed - lam * lam * e) - kappa * (ed + lam * e)
+                + alpha * ((1.0 - frac) * va + frac * vb))
         prev = accl[off + k]
         acc = 0.0
         for m in range(S):
@@ -208,7 +214,7 @@ def _buffers(L, S):
             np.empty((L, S))]
 
 
-def _segment_kernels(lam, beta, alpha, S, a, frac, L, T, with_init=True):
+def _segment_kernels(lam, beta, alpha, S, a, frac, L, T, with_init=True, kappa=0.0):
     """Kernels of one segment: (disturbance, initial), each as (e (L, S), e_dot (L, S+1),
     e_ddot (L, S), r (L,), the e_ddot change since the sample before (L, S)). The disturbance kernels sum over the sample's substeps |response|
     to a unit acceleration disturbance held for one substep; the initial ones (a stack over
@@ -218,7 +224,7 @@ def _segment_kernels(lam, beta, alpha, S, a, frac, L, T, with_init=True):
             np.zeros((L, S))]
     buf = _buffers(L, S)
     for m_in in range(S):
-        _respond(lam, beta, alpha, S, a, frac, L, T, 0.0, 0.0, zero, m_in, *buf)
+        _respond(lam, beta, alpha, S, a, frac, L, T, 0.0, 0.0, zero, m_in, *buf, kappa)
         for o, bb in zip(dist, buf):
             o += np.abs(bb)
     init = []
@@ -227,7 +233,7 @@ def _segment_kernels(lam, beta, alpha, S, a, frac, L, T, with_init=True):
         if c >= 2:
             hist[c - 2] = 1.0
         _respond(lam, beta, alpha, S, a, frac, L, T, 1.0 if c == 0 else 0.0,
-                 1.0 if c == 1 else 0.0, hist, -1, *buf)
+                 1.0 if c == 1 else 0.0, hist, -1, *buf, kappa)
         init.append([np.abs(bb) for bb in buf])
     init = [np.stack([x[q] for x in init]) for q in range(5)] if with_init else None
     dist = [[_truncate(d[:, m]) for m in range(d.shape[1])] if d.ndim == 2 else _truncate(d)
@@ -426,21 +432,31 @@ class EnvelopeProblem:
         d = self.delay_steps[i] if self.variant == "paper" else 0.0
         return int(math.floor(d)), d - math.floor(d)
 
+    def _kappa(self, i: int, loop: JointLoop, k: int) -> float:
+        """Slope [1/s] of the robust term u_u = -rho_f sat(r / eps) per unit M + mu0 at
+        sample k: within its boundary layer (|r| <= eps) u_u is exactly -kappa r_k, a part of
+        the linear loop; what it differs by outside (|u_u + kappa r| = kappa (|r| - eps)) is
+        disturbance."""
+        if not (loop.robust and loop.rho_u > 0 and math.isfinite(loop.eps_u)):
+            return 0.0
+        return loop.rho_u / (loop.eps_u * self._loop_constants(i, loop, k)[2])
+
     def kernels(self, i: int, loop: JointLoop, seg: int) -> tuple:
         """(disturbance kernels, initial-state kernels) of joint i's segment ``seg``."""
         k0, k1 = self.segments[i][seg]
         beta, alpha, _ = self._loop_constants(i, loop, k0)
+        kappa = self._kappa(i, loop, k0)
         a, frac = self._delay(i)
-        key = (i, seg, loop.lam, self.variant)
+        key = (i, seg, loop.lam, kappa, self.variant)
         if key not in self._kernel_cache:
             L = k1 - k0
             dist, init = _segment_kernels(loop.lam, beta, alpha, self.substeps, a, frac, L,
-                                          self.T, with_init=seg > 0)
+                                          self.T, with_init=seg > 0, kappa=kappa)
             if seg == 0:  # exact start: the signed response from (e0, e_dot0)
                 e0, ed0 = self.initial_error[i]
                 buf = _buffers(L, self.substeps)
                 _respond(loop.lam, beta, alpha, self.substeps, a, frac, L, self.T, e0, ed0,
-                         np.zeros(a + 2), -1, *buf)
+                         np.zeros(a + 2), -1, *buf, kappa)
                 init = [np.abs(x)[None] for x in buf]
             self._kernel_cache[key] = (dist, init)
         return self._kernel_cache[key]
@@ -508,7 +524,10 @@ class EnvelopeProblem:
         Ds = Ds / loop.gamma
         U = np.zeros(K)
         if loop.robust:
-            U += loop.rho_u * np.minimum(1.0, Ar / loop.eps_u)
+            # u_u's linear part -kappa r_k is in the loop's kernels (kernels()); outside its
+            # boundary layer u_u differs from it by kappa (|r| - eps).
+            if loop.rho_u > 0 and math.isfinite(loop.eps_u):
+                U += loop.rho_u / loop.eps_u * np.maximum(0.0, Ar - loop.eps_u)
             for nn in range(4):
                 rho_n, eps_n = loop.robust_p[nn]
                 if rho_n > 0 and math.isfinite(eps_n):

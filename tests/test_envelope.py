@@ -35,6 +35,19 @@ def test_kernels_of_a_fast_sampled_loop_have_the_continuous_gains(lam):
     assert r_sum == pytest.approx(1 / lam, rel=2e-3)
 
 
+@pytest.mark.parametrize("kappa", [5.0, 40.0])
+def test_the_robust_terms_boundary_layer_is_part_of_the_loop(kappa):
+    """With u_u = -kappa r in the loop, e'' = -(2 lambda + kappa) e' - lambda (lambda + kappa) e
+    + w has poles -lambda and -(lambda + kappa) and non-negative impulse responses: the l1
+    norms are the DC gains 1 / (lambda (lambda + kappa)) for e and 1 / (lambda + kappa) for r."""
+    lam, T, S = 50.0, 1e-4, 2
+    K = int(12 / (lam * T))
+    dist, _ = _segment_kernels(lam, 1.0, 0.0, S, 0, 0.0, K, T, with_init=False, kappa=kappa)
+    assert dist[0][0][0].sum() + dist[0][0][1] == pytest.approx(1 / (lam * (lam + kappa)),
+                                                                rel=3e-3)
+    assert dist[3][0].sum() + dist[3][1] == pytest.approx(1 / (lam + kappa), rel=3e-3)
+
+
 def test_the_response_integrates_a_held_acceleration_exactly():
     """Zero gains: a unit acceleration in substep 0 of sample 0 moves e by h^2/2 then h per
     step, exactly (the plant's constant-acceleration step)."""
