@@ -20,6 +20,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from llvmlite import ir
+from numba import njit, types
+from numba.extending import intrinsic
 
 from .model import RobotModel
 
@@ -177,6 +180,111 @@ def coupling_terms(robot_or_chain, q: np.ndarray, rotor: str = "actual",
                               a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
             triple[s:s + chunk] = np.matmul(z_m, cross.transpose(0, 2, 1))[:, t_i, t_c]
     return CouplingTerms(pairs, triples, dot, triple)
+
+
+@intrinsic
+def _fma(typingctx, a, b, c):
+    """a * b + c rounded once (LLVM's fma), as the BLAS kernels behind numpy's matmul do."""
+    sig = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, signature, args):
+        d = ir.DoubleType()
+        fn = builder.module.declare_intrinsic("llvm.fma", [d], ir.FunctionType(d, [d, d, d]))
+        return builder.call(fn, args)
+
+    return sig, codegen
+
+
+@njit(cache=True)
+def _dot3(a0, a1, a2, b0, b1, b2):
+    return _fma(a2, b2, _fma(a1, b1, a0 * b0))
+
+
+@njit(cache=True)
+def _sampled_kernel(R0, C, axis, rotor_local, perp, cross, axial, q, dots, triples):
+    """min/max of every term over the rows of q, the arithmetic of :func:`axes_world` and
+    :func:`coupling_terms` one configuration at a time (no (N, T) array): products of 3-vectors
+    as fused multiply-adds in the order of the BLAS kernels numpy's matmul calls, elementwise
+    products as numpy's (so the values agree bitwise where numpy's BLAS fuses)."""
+    N, n = q.shape
+    z = np.empty((n, 3))
+    z_m = np.empty((n, 3))
+    x = np.empty((n, n, 3))
+    R = np.empty((3, 3))
+    Rq = np.empty((3, 3))
+    RR = np.empty((3, 3))
+    dots[:, 0], dots[:, 1] = np.inf, -np.inf
+    triples[:, 0], triples[:, 1] = np.inf, -np.inf
+    for row in range(N):
+        R[:, :] = R0
+        for i in range(n):
+            for a in range(3):
+                z[i, a] = _dot3(R[a, 0], R[a, 1], R[a, 2], axis[i, 0], axis[i, 1], axis[i, 2])
+                z_m[i, a] = _dot3(R[a, 0], R[a, 1], R[a, 2], rotor_local[i, 0],
+                                  rotor_local[i, 1], rotor_local[i, 2])
+            if i < n - 1:
+                c, s = np.cos(q[row, i]), np.sin(q[row, i])
+                for a in range(3):
+                    for b in range(3):
+                        Rq[a, b] = c * perp[i, a, b] + s * cross[i, a, b] + axial[i, a, b]
+                for a in range(3):
+                    for b in range(3):
+                        RR[a, b] = _dot3(R[a, 0], R[a, 1], R[a, 2], Rq[0, b], Rq[1, b], Rq[2, b])
+                for a in range(3):
+                    for b in range(3):
+                        R[a, b] = _dot3(RR[a, 0], RR[a, 1], RR[a, 2], C[i, 0, b], C[i, 1, b],
+                                        C[i, 2, b])
+        p = 0
+        for i in range(n):
+            for j in range(i):
+                v = _dot3(z_m[i, 0], z_m[i, 1], z_m[i, 2], z[j, 0], z[j, 1], z[j, 2])
+                dots[p, 0] = min(dots[p, 0], v)
+                dots[p, 1] = max(dots[p, 1], v)
+                p += 1
+        for j in range(n):
+            for k in range(j):
+                x[j, k, 0] = z[k, 1] * z[j, 2] - z[k, 2] * z[j, 1]
+                x[j, k, 1] = z[k, 2] * z[j, 0] - z[k, 0] * z[j, 2]
+                x[j, k, 2] = z[k, 0] * z[j, 1] - z[k, 1] * z[j, 0]
+        t = 0
+        for i in range(n):
+            for j in range(i):
+                for k in range(j):
+                    v = _dot3(z_m[i, 0], z_m[i, 1], z_m[i, 2], x[j, k, 0], x[j, k, 1], x[j, k, 2])
+                    triples[t, 0] = min(triples[t, 0], v)
+                    triples[t, 1] = max(triples[t, 1], v)
+                    t += 1
+
+
+def sampled_ranges(chain: ChainConstants, q: np.ndarray, rotor: str = "actual"):
+    """[min, max] of every term over the configurations ``q`` (N, n) [rad], N >= 1.
+
+    The same values as :func:`coupling_terms` reduced over its rows (compiled, one
+    configuration at a time, without the (N, terms) arrays; equal to rounding, bitwise where
+    numpy's matmul runs on a BLAS with fused multiply-adds).
+
+    Returns:
+        (dot_ranges (P, 2), triple_ranges (T, 2)) in the order of :func:`pair_indices` and
+        :func:`triple_indices`.
+    """
+    q = np.ascontiguousarray(np.atleast_2d(np.asarray(q, float)))
+    n = chain.n
+    if q.shape[1] != n or q.shape[0] < 1:
+        raise ValueError(f"q has shape {q.shape}: expected (N >= 1, {n})")
+    rotor_local = chain.rotor_actual if rotor == "actual" else chain.rotor_nominal
+    k = np.asarray(chain.axis, float)
+    kk = np.einsum("la,lb->lab", k, k)
+    cross = np.zeros((n, 3, 3))
+    cross[:, 0, 1], cross[:, 0, 2], cross[:, 1, 2] = -k[:, 2], k[:, 1], -k[:, 0]
+    cross[:, 1, 0], cross[:, 2, 0], cross[:, 2, 1] = k[:, 2], -k[:, 1], k[:, 0]
+    C = np.zeros((max(n - 1, 1), 3, 3))
+    C[:n - 1] = chain.C
+    dots = np.zeros((len(pair_indices(n)), 2))
+    triples = np.zeros((len(triple_indices(n)), 2))
+    _sampled_kernel(np.asarray(chain.R0, float), C, np.ascontiguousarray(k),
+                    np.ascontiguousarray(rotor_local, dtype=float), np.eye(3) - kk, cross, kk, q,
+                    dots, triples)
+    return dots, triples
 
 
 def coupling_loop(robot: RobotModel, q: np.ndarray, rotor: str = "actual") -> CouplingTerms:

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .coupling import chain_constants, coupling_terms, pair_indices, triple_indices
-from .intervals import certified_ranges
+from .coupling import chain_constants, pair_indices, sampled_ranges, triple_indices
+from .intervals import certified_ranges_many
 from .model import RobotModel
 
 
@@ -30,19 +30,26 @@ class Property1:
 
 
 def property1(robot: RobotModel, samples: int = 20000, seed: int = 0, budget: int = 4096):
-    """Certified and sampled ranges of all coupling terms over the joint-limit box."""
+    """Certified and sampled ranges of all coupling terms over the joint-limit box.
+
+    ``samples`` random configurations (one stream per joint from ``seed``) give the sampled
+    ranges of the actual terms; ``budget`` caps the sub-boxes per term of the certified ones
+    (:func:`mrr_toolkit.intervals.certified_ranges`).
+
+    Cost, for n joints: the certified ranges of the n^3 / 6 triples over at most ``budget``
+    sub-boxes each (the pairs, n^2 / 2 of them, cost less), and ``samples`` configurations of
+    about n^3 / 6 products each: O(n^3) (``analysis/bench_bounds.py scaling`` measures it).
+    """
     chain = chain_constants(robot)
     lo, hi = robot.lower, robot.upper
-    actual = certified_ranges(chain, lo, hi, "actual", budget)
-    nominal = certified_ranges(chain, lo, hi, "nominal", budget)
-    error = certified_ranges(chain, lo, hi, "error", budget)
+    actual, nominal, error = certified_ranges_many(chain, lo, hi, ("actual", "nominal", "error"),
+                                                   budget)
     # One stream per joint, so that adding a module on top leaves the samples below unchanged.
     q = np.column_stack([np.random.default_rng((seed, j)).uniform(lo[j], hi[j], samples)
                          for j in range(robot.n)])
-    terms = coupling_terms(chain, q)
-    dot_s = np.c_[terms.dot.min(axis=0), terms.dot.max(axis=0)] if terms.dot.size else \
-        np.zeros((0, 2))
-    tri_s = np.c_[terms.triple.min(axis=0), terms.triple.max(axis=0)] if terms.triple.size else \
-        np.zeros((0, 2))
+    if samples > 0:
+        sampled = sampled_ranges(chain, q)
+    else:
+        sampled = (np.zeros((0, 2)), np.zeros((0, 2)))
     return Property1(pair_indices(robot.n), triple_indices(robot.n), actual, nominal, error,
-                     (dot_s, tri_s))
+                     sampled)
