@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
-from xml.sax.saxutils import quoteattr
+from xml.sax.saxutils import escape, quoteattr
 
 import numpy as np
 
@@ -96,7 +96,8 @@ def rotor_inertial(d: JointModule) -> tuple[float, float, float]:
             max(d.rotor.inertia_transverse, ROTOR_INERTIA_FLOOR))
 
 
-def _joint_call(m: ModuleInstance, parent: str, shift) -> str:
+def _joint_args(m: ModuleInstance, parent: str, shift) -> dict:
+    """The arguments of the ``mrr_joint_module`` macro for joint module ``m``."""
     d: JointModule = m.datasheet
     seg_xyz, seg_rpy, seg_len = _segment(d.flange.xyz, d.geometry.length)
     rotor_R = rotation_z_to(d.rotor.actual_axis())
@@ -126,10 +127,11 @@ def _joint_call(m: ModuleInstance, parent: str, shift) -> str:
         "gear_ratio": _num(d.gear_ratio), "motor_limit": _num(d.motor_torque_limit),
         "rotor_velocity": _num(d.joint.velocity * d.gear_ratio),
     }
-    return _call("mrr_joint_module", args)
+    return args
 
 
-def _rigid_call(m: ModuleInstance, parent: str, shift) -> str:
+def _rigid_args(m: ModuleInstance, parent: str, shift) -> tuple[str, dict]:
+    """(macro, arguments) of a base (``mrr_base``) or passive module (``mrr_link``)."""
     d = m.datasheet
     common = {**_inertial_args(d.inertial), "length": _num(d.geometry.length),
               "radius": _num(d.geometry.radius), "flange_xyz": _vec(d.flange.xyz),
@@ -137,26 +139,27 @@ def _rigid_call(m: ModuleInstance, parent: str, shift) -> str:
     if m.kind is Kind.BASE:
         # The base's pedestal stands below its flange, along the base z axis.
         fz = d.flange.xyz[2] if d.flange.xyz[2] > 0 else d.geometry.length
-        return _call("mrr_base", {"name": m.id, **common,
-                                  "geom_xyz": _vec((0.0, 0.0, fz - d.geometry.length / 2)),
-                                  "geom_rpy": "0 0 0"})
+        return "mrr_base", {"name": m.id, **common,
+                            "geom_xyz": _vec((0.0, 0.0, fz - d.geometry.length / 2)),
+                            "geom_rpy": "0 0 0"}
     seg_xyz, seg_rpy, seg_len = _segment(d.flange.xyz, d.geometry.length)
     common["length"] = seg_len
     material = "mrr_tool" if m.kind is Kind.TOOL else "mrr_link"
-    return _call("mrr_link", {"name": m.id, "parent": parent, "mount_xyz": _vec(m.mount.xyz),
-                              "mount_rpy": _vec(m.mount.rpy), **common,
-                              "geom_xyz": _shifted(seg_xyz, shift),
-                              "geom_rpy": seg_rpy, "material": material})
+    return "mrr_link", {"name": m.id, "parent": parent, "mount_xyz": _vec(m.mount.xyz),
+                        "mount_rpy": _vec(m.mount.rpy), **common,
+                        "geom_xyz": _shifted(seg_xyz, shift),
+                        "geom_rpy": seg_rpy, "material": material}
 
 
-def _payload_call(config: RobotConfig, parent: str, shift) -> str:
+def _payload_args(config: RobotConfig, parent: str, shift) -> dict:
+    """The arguments of the ``mrr_link`` macro for the payload."""
     p = config.payload
     r = payload_radius(p.mass)
-    return _call("mrr_link", {"name": "payload", "parent": parent, "mount_xyz": "0 0 0",
-                              "mount_rpy": "0 0 0", **_inertial_args(p),
-                              "geom_xyz": _vec(np.array(p.com) + shift), "geom_rpy": "0 0 0", "length": _num(2 * r),
-                              "radius": _num(r), "flange_xyz": "0 0 0", "flange_rpy": "0 0 0",
-                              "material": "mrr_tool"})
+    return {"name": "payload", "parent": parent, "mount_xyz": "0 0 0",
+            "mount_rpy": "0 0 0", **_inertial_args(p),
+            "geom_xyz": _vec(np.array(p.com) + shift), "geom_rpy": "0 0 0",
+            "length": _num(2 * r), "radius": _num(r), "flange_xyz": "0 0 0",
+            "flange_rpy": "0 0 0", "material": "mrr_tool"}
 
 
 def _datasheet_json(m: ModuleInstance) -> str:
@@ -172,22 +175,29 @@ def xacro_document(config: RobotConfig) -> str:
              f'<robot name="{config.name}" xmlns:xacro="http://www.ros.org/wiki/xacro">\n']
     parts += [f'  <xacro:include filename="{tdir / f}"/>\n' for f in _MACRO_FILES]
     parts.append("  <xacro:mrr_materials/>\n")
+    parts += [_call(macro, args) for macro, args in _macro_calls(config)]
+    parts.append("</robot>\n")
+    return "".join(parts)
+
+
+def _macro_calls(config: RobotConfig) -> list[tuple[str, dict]]:
+    """(macro, arguments) of every module, base to tip, then of the payload."""
     for i, m in enumerate(config.modules):
         if m.id in RESERVED_LINKS:
             raise ConfigError(config.source, f"modules[{i}].id", m.id,
                               f"is a link name the URDF uses itself ({', '.join(RESERVED_LINKS)})")
     shifts = {s.module: s.shift for s in layout(config)}
     parent = None
+    calls = []
     for m in config.modules:
         if m.kind is Kind.JOINT:
-            parts.append(_joint_call(m, parent, shifts[m.id]))
+            calls.append(("mrr_joint_module", _joint_args(m, parent, shifts[m.id])))
         else:
-            parts.append(_rigid_call(m, parent, shifts[m.id]))
+            calls.append(_rigid_args(m, parent, shifts[m.id]))
         parent = f"{m.id}_flange"
     if config.payload is not None:
-        parts.append(_payload_call(config, parent, shifts["payload"]))
-    parts.append("</robot>\n")
-    return "".join(parts)
+        calls.append(("mrr_link", _payload_args(config, parent, shifts["payload"])))
+    return calls
 
 
 def _append_metadata(doc, config: RobotConfig) -> None:
@@ -222,3 +232,155 @@ def build_urdf(config: RobotConfig) -> str:
     header = (f'<?xml version="1.0"?>\n<!-- {config.name}: generated by mrr-toolkit '
               f'{__version__} from its module catalog; edit the configuration, not this file. -->\n')
     return header + body
+
+
+# ------------------------------------------------------------------ the same URDF without xacro
+def _attrs(**kw) -> str:
+    return " ".join(f'{k}="{escape(str(v), {chr(34): "&quot;"})}"' for k, v in kw.items())
+
+
+def _inertial_xml(a: dict, pad: str) -> str:
+    return (f"{pad}<inertial>\n{pad}  <origin {_attrs(xyz=a['com'], rpy='0 0 0')}/>\n"
+            f"{pad}  <mass {_attrs(value=a['mass'])}/>\n"
+            f"{pad}  <inertia {_attrs(ixx=a['ixx'], ixy=a['ixy'], ixz=a['ixz'], iyy=a['iyy'], iyz=a['iyz'], izz=a['izz'])}/>\n"  # noqa: E501
+            f"{pad}</inertial>\n")
+
+
+def _cylinder_xml(xyz, rpy, length, radius, material, pad: str, collision: bool) -> str:
+    origin = f"<origin {_attrs(xyz=xyz, rpy=rpy)}/>"
+    geometry = f"<geometry><cylinder {_attrs(length=length, radius=radius)}/></geometry>"
+    out = (f"{pad}<visual>\n{pad}  {origin}\n{pad}  {geometry}\n"
+           f"{pad}  <material {_attrs(name=material)}/>\n{pad}</visual>\n")
+    if collision:
+        out += f"{pad}<collision>\n{pad}  {origin}\n{pad}  {geometry}\n{pad}</collision>\n"
+    return out
+
+
+def _fixed_xml(name: str, parent: str, child: str, xyz: str, rpy: str) -> str:
+    return (f"  <joint {_attrs(name=name, type='fixed')}>\n    <parent {_attrs(link=parent)}/>\n"
+            f"    <child {_attrs(link=child)}/>\n    <origin {_attrs(xyz=xyz, rpy=rpy)}/>\n"
+            "  </joint>\n")
+
+
+def _frame_xml(name: str, parent: str, xyz: str, rpy: str) -> str:
+    """``mrr_frame``: a massless link fixed to its parent."""
+    return f"  <link {_attrs(name=name)}/>\n" + _fixed_xml(f"{name}_fixed", parent, name, xyz, rpy)
+
+
+def _materials_xml() -> str:
+    colours = (("mrr_base", "0.35 0.35 0.38 1"), ("mrr_housing", "0.85 0.55 0.15 1"),
+               ("mrr_link", "0.75 0.78 0.82 1"), ("mrr_rotor", "0.80 0.15 0.55 1"),
+               ("mrr_tool", "0.20 0.45 0.80 1"))
+    return "".join(f"  <material {_attrs(name=n)}><color {_attrs(rgba=c)}/></material>\n"
+                   for n, c in colours)
+
+
+def _base_xml(a: dict) -> str:
+    """``mrr_base`` of ``urdf/modules/base.urdf.xacro``."""
+    name = a["name"]
+    return ('  <link name="world"/>\n'
+            + _fixed_xml(f"world_to_{name}", "world", name, "0 0 0", "0 0 0")
+            + f"  <link {_attrs(name=name)}>\n" + _inertial_xml(a, "    ")
+            + _cylinder_xml(a["geom_xyz"], a["geom_rpy"], a["length"], a["radius"], "mrr_base",
+                            "    ", True)
+            + "  </link>\n" + _frame_xml(f"{name}_flange", name, a["flange_xyz"], a["flange_rpy"]))
+
+
+def _link_xml(a: dict) -> str:
+    """``mrr_link`` of ``urdf/modules/link.urdf.xacro``."""
+    name = a["name"]
+    return (f"  <link {_attrs(name=name)}>\n" + _inertial_xml(a, "    ")
+            + _cylinder_xml(a["geom_xyz"], a["geom_rpy"], a["length"], a["radius"],
+                            a["material"], "    ", True)
+            + "  </link>\n"
+            + _fixed_xml(f"{name}_mount", a["parent"], name, a["mount_xyz"], a["mount_rpy"])
+            + _frame_xml(f"{name}_flange", name, a["flange_xyz"], a["flange_rpy"]))
+
+
+def _joint_module_xml(a: dict) -> str:
+    """``mrr_joint_module`` of ``urdf/modules/joint_module.urdf.xacro``."""
+    name = a["name"]
+    housing, rotor, link = f"{name}_housing", f"{name}_rotor", f"{name}_link"
+    rotor_inertia = {"mass": a["rotor_mass"], "com": "0 0 0", "ixx": a["rotor_transverse"],
+                     "ixy": "0", "ixz": "0", "iyy": a["rotor_transverse"], "iyz": "0",
+                     "izz": a["rotor_axial"]}
+    return (_frame_xml(housing, a["parent"], a["mount_xyz"], a["mount_rpy"])
+            + f"  <link {_attrs(name=rotor)}>\n" + _inertial_xml(rotor_inertia, "    ")
+            + _cylinder_xml("0 0 0", "0 0 0", a["rotor_length"], a["rotor_radius"], "mrr_rotor",
+                            "    ", False)
+            + "  </link>\n"
+            + f"  <joint {_attrs(name=f'{name}_rotor_joint', type='revolute')}>\n"
+            f"    <parent {_attrs(link=housing)}/>\n    <child {_attrs(link=rotor)}/>\n"
+            f"    <origin {_attrs(xyz=a['rotor_xyz'], rpy=a['rotor_rpy'])}/>\n"
+            '    <axis xyz="0 0 1"/>\n'
+            f"    <limit {_attrs(lower='-1e9', upper='1e9', velocity=a['rotor_velocity'], effort=a['motor_limit'])}/>\n"  # noqa: E501
+            f"    <mimic {_attrs(joint=name, multiplier=a['gear_ratio'], offset='0')}/>\n"
+            "  </joint>\n"
+            + f"  <link {_attrs(name=link)}>\n" + _inertial_xml(a, "    ")
+            + _cylinder_xml(a["housing_xyz"], a["housing_rpy"], a["housing_length"],
+                            a["housing_radius"], "mrr_housing", "    ", False)
+            + _cylinder_xml(a["link_xyz"], a["link_rpy"], a["link_length"], a["link_radius"],
+                            "mrr_link", "    ", True)
+            + "  </link>\n"
+            + f"  <joint {_attrs(name=name, type='revolute')}>\n"
+            f"    <parent {_attrs(link=housing)}/>\n    <child {_attrs(link=link)}/>\n"
+            '    <origin xyz="0 0 0" rpy="0 0 0"/>\n'
+            f"    <axis {_attrs(xyz=a['axis'])}/>\n"
+            f"    <limit {_attrs(lower=a['lower'], upper=a['upper'], velocity=a['velocity'], effort=a['effort'])}/>\n"  # noqa: E501
+            f"    <dynamics {_attrs(damping=a['damping'], friction=a['friction'])}/>\n"
+            "  </joint>\n"
+            + _frame_xml(f"{name}_flange", link, a["flange_xyz"], a["flange_rpy"])
+            + f"  <transmission {_attrs(name=f'{name}_transmission')}>\n"
+            "    <type>transmission_interface/SimpleTransmission</type>\n"
+            "    <plugin>transmission_interface/SimpleTransmission</plugin>\n"
+            f"    <joint {_attrs(name=name, role='joint1')}>\n"
+            "      <hardwareInterface>hardware_interface/EffortJointInterface</hardwareInterface>\n"
+            f"      <mechanical_reduction>{a['gear_ratio']}</mechanical_reduction>\n"
+            "      <offset>0</offset>\n"
+            "    </joint>\n"
+            f"    <actuator {_attrs(name=f'{name}_motor', role='actuator1')}>\n"
+            f"      <mechanicalReduction>{a['gear_ratio']}</mechanicalReduction>\n"
+            "    </actuator>\n"
+            "  </transmission>\n")
+
+
+_RENDER = {"mrr_base": _base_xml, "mrr_link": _link_xml, "mrr_joint_module": _joint_module_xml}
+
+
+def build_urdf_direct(config: RobotConfig) -> str:
+    """The URDF of ``config`` as :func:`build_urdf` writes it, rendered by Python string
+    templates that mirror the macros of ``urdf/modules/`` instead of by xacro (about 10x faster).
+
+    The same elements in the same order with the same attribute values (the numbers are the
+    same strings), the same ``<mrr_toolkit>`` datasheets; only whitespace, attribute order and
+    the templates' comments differ. ``tests/test_assemble_fast.py`` checks that both documents
+    are equal element by element, and that Pinocchio builds identical models from them.
+    """
+    header = (f'<?xml version="1.0"?>\n<!-- {config.name}: generated by mrr-toolkit '
+              f'{__version__} from its module catalog; edit the configuration, not this file. -->\n')
+    parts = [header, f"<robot {_attrs(name=config.name)}>\n", _materials_xml()]
+    parts += [_RENDER[macro](args) for macro, args in _macro_calls(config)]
+    parts.append(f"  <mrr_toolkit {_attrs(robot=config.name, version=__version__, gravity=_vec(config.gravity))}>\n")  # noqa: E501
+    parts += [f"    <module {_attrs(data=_datasheet_json(m))}/>\n" for m in config.joint_modules]
+    parts.append("  </mrr_toolkit>\n</robot>\n")
+    return "".join(parts)
+
+
+def robot_model_fast(config: RobotConfig):
+    """The :class:`mrr_toolkit.model.RobotModel` of ``config``, as
+    ``RobotModel.from_config(config)`` builds it, without the xacro pass and without a file:
+    the URDF text is rendered in memory by :func:`build_urdf_direct` and handed to Pinocchio.
+
+    The models are identical (bodies, masses, inertias, placements, joint limits, the mass
+    matrix and the coupling terms at any configuration: ``tests/test_assemble_fast.py``); the
+    model's ``urdf`` is the direct text (the same document, formatted differently). For a
+    6-module arm about 3 ms instead of 35 ms, which matters where many candidates are
+    assembled (design-space exploration).
+    """
+    from .model import RobotModel  # noqa: PLC0415 - model builds on assembly, not the reverse
+    from .urdf_data import UrdfRobot  # noqa: PLC0415
+
+    robot = UrdfRobot(config.name, build_urdf_direct(config), config.joint_names,
+                      tuple(m.datasheet for m in config.joint_modules), config.gravity,
+                      config.source)
+    return RobotModel(robot)
