@@ -353,8 +353,10 @@ def make_figures(setup, run, verdict: dict, sweep: dict | None, series) -> tuple
                rf.configuration_sketch(setup.robot, sketch_pose(setup.robot))),
         Figure("tracking", "verification", "Tracking errors",
                "Tracking error e = q - q_d of every joint at every plant step with its "
-               "certified envelope (shaded: the bound on |e| along the reference, from the "
-               f"datasheets alone), like the paper's Fig. 2{worst}.",
+               + ("certified envelope (shaded: the bound on |e| along the reference, from the "
+                  "datasheets alone)" if _envelopes(setup) is not None else
+                  "predicted bound where it is finite (dashed; no certificate, so no envelope)")
+               + f", like the paper's Fig. 2{worst}.",
                rf.tracking_figure(*_plant_error(run, setup), names, bounds,
                                   setup.scenario.transient, _envelopes(setup))),
         Figure("motor_torques", "verification", "Motor torques",
@@ -364,15 +366,29 @@ def make_figures(setup, run, verdict: dict, sweep: dict | None, series) -> tuple
                                 [m.motor_torque_limit for m in setup.robot.modules],
                                 "Motor torques (motor side)", "tau [N m]", "motor")),
         Figure("sensor_torques", "verification", "Sensor torques",
-               f"True joint-sensor torques tau_s,i and the measurement error{worst}.",
-               rf.sensor_figure(run.t, run.tau_s, run.tau_s_meas, names)),
+               "True joint-sensor torques tau_s,i; right: each sensor's peak |tau_s| against "
+               "its full scale (red line: 100 %)"
+               + ("; below: the reading's error, measured - true, with the bound d on it "
+                  "(dotted; nonlinearity, ripple, noise and resolution; a delay adds to it "
+                  "where the torque changes)" if _reading_error(run) else
+                  "; the sensors are ideal here, every reading equals the true torque")
+               + f"{worst}.",
+               rf.sensor_figure(run.t, run.tau_s, run.tau_s_meas, names,
+                                [j["sensor_full_scale"] for j in verdict["joints"]],
+                                [j["rho"]["sensor_link_side"]
+                                 for j in setup.bounds.as_dict()["joints"]])),
     ]
     if sweep is not None:
         for axis, entry in zip(SWEEP, sweep["parameters"]):
             joint = names.index(entry["plotted_joint"])
             figs.append(Figure(
                 f"sweep_{axis.parameter}", "sweep", f"Sensor {axis.parameter}",
-                f"Left: e(t) of {entry['plotted_joint']} for each sensor {axis.parameter}; right: "
+                (f"Left: the sensor-induced error e(t) - e_ideal(t) of {entry['plotted_joint']} "
+                 f"for each sensor {axis.parameter} (e_ideal: the run with an ideal sensor, "
+                 f"{axis.parameter} 0)" if axis.values[0] == 0
+                 and entry["runs"][0]["verdict"] != "infeasible" else
+                 f"Left: e(t) of {entry['plotted_joint']} for each sensor {axis.parameter}")
+                + "; right: "
                 "max |e| of every joint against it, with the predicted bounds (dashed), like the "
                 f"paper's Fig. {({'ripple': 3, 'nonlinearity': 4, 'delay': 5})[axis.parameter]}.",
                 rf.sweep_figure(axis.parameter, axis.unit, axis.values,
@@ -529,6 +545,11 @@ def _plant_error(run, setup):
         return run.t, run.e
     s = setup.scenario
     return np.arange(run.e_plant.shape[0]) / (s.rate * s.substeps), run.e_plant
+
+
+def _reading_error(run) -> bool:
+    """Whether any sensor reading of the run differs from the true torque."""
+    return bool(np.any(run.tau_s_meas != run.tau_s))
 
 
 def _envelopes(setup):

@@ -115,57 +115,205 @@ def with_rc(function):
 
 
 # ---------------------------------------------------------------------------------- the robot
-@with_rc
-def configuration_sketch(robot, q) -> str:
-    """The kinematic chain of ``robot`` at ``q`` (n,) [rad]: links from frame to frame, joint axes
-    z_j (green) and rotor axes z_mi (magenta, misalignment drawn 10x), joint names."""
-    import pinocchio as pin  # noqa: PLC0415
+LINK_COLOR = "#55606e"
+#: Joint axes closer to parallel than this [rad] make a planar robot (drawn in its plane).
+PARALLEL_TOL = 1e-9
+WORLD_AXES = ("x", "y", "z")
 
-    from .view import axis_arrows  # noqa: PLC0415
+
+def _chain_points(robot, q) -> np.ndarray:
+    """(m, 3) origins of the body frames of the chain at ``q`` [m], base first, rotors left out
+    (in tree order: rotors are side branches)."""
+    import pinocchio as pin  # noqa: PLC0415
 
     data = robot.model.createData()
     pin.framesForwardKinematics(robot.model, data, np.asarray(q, float))
-    frames = robot.model.frames
-    # The chain through every body frame, in tree (depth-first) order: rotors are side branches.
-    chain = [data.oMf[k].translation.copy() for k, f in enumerate(frames)
-             if f.type == pin.FrameType.BODY and not f.name.endswith("_rotor")]
-    pts = np.array(chain)
+    return np.array([data.oMf[k].translation.copy() for k, f in enumerate(robot.model.frames)
+                     if f.type == pin.FrameType.BODY and not f.name.endswith("_rotor")])
+
+
+def plane_normal(points: np.ndarray, axes: np.ndarray) -> np.ndarray | None:
+    """The common direction of every axis in ``axes`` (k, 3) when they are all parallel and the
+    ``points`` (m, 3) [m] all lie in one plane perpendicular to it; else None (a spatial robot)."""
+    z = axes[0] / np.linalg.norm(axes[0])
+    for a in axes:
+        if np.linalg.norm(np.cross(z, a / np.linalg.norm(a))) > PARALLEL_TOL:
+            return None
+    heights = points @ z
+    reach = max(float(np.ptp(points, axis=0).max()), 1e-9)
+    return z if float(np.ptp(heights)) <= 1e-9 * max(1.0, reach) else None
+
+
+def _plane_basis(z: np.ndarray) -> tuple[np.ndarray, np.ndarray, str, str]:
+    """Two in-plane unit vectors (u, v) with u x v = z and their axis labels: world axes when
+    ``z`` is one of them."""
+    k = int(np.argmax(np.abs(z)))
+    if abs(abs(z[k]) - 1.0) < 1e-9:
+        i, j = [(1, 2), (2, 0), (0, 1)][k]
+        u, v = np.eye(3)[i], np.eye(3)[j]
+        if z[k] < 0:
+            u, v = v, u
+        return u, v, f"{WORLD_AXES[int(np.argmax(np.abs(u)))]} [m]", \
+            f"{WORLD_AXES[int(np.argmax(np.abs(v)))]} [m]"
+    u = np.cross(z, np.eye(3)[int(np.argmin(np.abs(z)))])
+    u /= np.linalg.norm(u)
+    return u, np.cross(z, u), "in-plane u [m]", "in-plane v [m]"
+
+
+def label_offsets(anchors: np.ndarray, obstacles: np.ndarray, radius: float) -> np.ndarray:
+    """Where to put one label per anchor (k, 2), as offsets (k, 2) of length ``radius`` in one of
+    16 directions: each label goes where its centre is farthest from every obstacle (m, 2) and
+    from the labels placed before it (all in the same 2-D units)."""
+    angles = np.linspace(0, 2 * np.pi, 16, endpoint=False)
+    directions = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    placed, out = [], []
+    for a in anchors:
+        candidates = a + radius * directions
+        others = np.vstack([obstacles, *placed]) if placed else obstacles
+        # a label centre near another label counts double: labels must not touch
+        d = np.linalg.norm(candidates[:, None, :] - others[None, :, :], axis=2)
+        if placed:
+            d[:, len(obstacles):] *= 0.5
+        best = int(np.argmax(d.min(axis=1)))
+        placed.append(candidates[best][None, :])
+        out.append(radius * directions[best])
+    return np.array(out)
+
+
+def _segment_samples(points: np.ndarray, per: int = 6) -> np.ndarray:
+    s = np.linspace(0.0, 1.0, per)[:, None]
+    return np.vstack([a + s * (b - a) for a, b in zip(points[:-1], points[1:])] or [points])
+
+
+def _legend_handles(planar: bool):
+    from matplotlib.lines import Line2D  # noqa: PLC0415
+
+    if planar:
+        return [Line2D([], [], color=LINK_COLOR, linewidth=3, label="links"),
+                Line2D([], [], color=JOINT_AXIS_COLOR, marker="o", markersize=9,
+                       markerfacecolor="white", markeredgewidth=2, linestyle="none",
+                       label="joint: axis z_j and rotor axis\nz_mi out of the page (x: into it)")]
+    return [Line2D([], [], color=LINK_COLOR, linewidth=3, label="links"),
+            Line2D([], [], color=JOINT_AXIS_COLOR, linewidth=2, label="joint axes z_j"),
+            Line2D([], [], color=ROTOR_AXIS_COLOR, linewidth=1,
+                   label="rotor axes z_mi (tilt x10)")]
+
+
+@with_rc
+def configuration_sketch(robot, q) -> str:
+    """:func:`sketch_figure` as SVG."""
+    return _svg(sketch_figure(robot, q), "robot", tight=True)
+
+
+@with_rc
+def sketch_figure(robot, q):
+    """The kinematic chain of ``robot`` at ``q`` (n,) [rad]: links from frame to frame, joint axes
+    z_j (green) and rotor axes z_mi (magenta, misalignment drawn 10x), joint names.
+
+    A planar robot (every joint and rotor axis parallel, the chain in one plane perpendicular to
+    them) is drawn in its plane, with its axes out of the page; any other in 3-D. Either way the
+    limits fit the chain and the axes, and each name is put where it touches no line or name.
+    Returns a Matplotlib Figure."""
+    from .view import axis_arrows  # noqa: PLC0415
+
+    pts = _chain_points(robot, q)
     arrows = axis_arrows(robot, q, 10.0)
+    normal = plane_normal(np.vstack([pts, arrows.joint_origin]),
+                          np.vstack([arrows.joint_axis, arrows.rotor_axis]))
+    if normal is not None:
+        return _planar_sketch(robot, pts, arrows, normal)
+    return _spatial_sketch(robot, pts, arrows)
+
+
+def _planar_sketch(robot, pts, arrows, normal):
+    u, v, xlabel, ylabel = _plane_basis(normal)
+    p2 = np.stack([pts @ u, pts @ v], axis=1)
+    j2 = np.stack([arrows.joint_origin @ u, arrows.joint_origin @ v], axis=1)
+    # Seen from the side the axes point to, turned by 90 degrees when the chain is taller than
+    # wide, so that it fills the width: (u, v) -> (v, -u), drawn with the vertical axis downward.
+    turned = float(np.ptp(p2[:, 1])) > 1.2 * float(np.ptp(p2[:, 0]))
+    if turned:
+        p2, j2, xlabel, ylabel = p2[:, ::-1], j2[:, ::-1], ylabel, xlabel
+    lo, hi = p2.min(axis=0), p2.max(axis=0)
+    reach = max(float(np.max(hi - lo)), 0.05)
+    pad = 0.12 * reach
+    lo, hi = lo - pad, hi + pad
+    width, height = hi - lo
+    fig_h = min(3.8, max(2.4, 5.0 * height / width))
+    fig = _figure(7.6, fig_h)
+    ax = fig.add_subplot()
+    ax.plot(p2[:, 0], p2[:, 1], color=LINK_COLOR, linewidth=3.0, solid_capstyle="round",
+            zorder=2)
+    ax.scatter(*p2[0], s=90, color="#34495e", marker="s", zorder=3)
+    toward = [float(a @ normal) > 0 for a in arrows.joint_axis]
+    ax.scatter(j2[:, 0], j2[:, 1], s=110, facecolor="white", edgecolor=JOINT_AXIS_COLOR,
+               linewidth=2.0, zorder=4)
+    for (x, y), out in zip(j2, toward):  # a dot: the axis points out of the page; a cross: in
+        ax.scatter([x], [y], s=14 if out else 40, color=JOINT_AXIS_COLOR,
+                   marker="o" if out else "x", zorder=5)
+    offsets = label_offsets(j2, _segment_samples(p2), 0.07 * reach)
+    for name, (x, y), (dx, dy) in zip(robot.joint_names, j2, offsets):
+        ax.text(x + dx, y - dy if turned else y + dy, name, fontsize=9, fontweight="bold",
+                color="#1b5e20", ha="center", va="center", zorder=6)
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim((hi[1], lo[1]) if turned else (lo[1], hi[1]))
+    ax.set_aspect("equal")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    fig.legend(handles=_legend_handles(True), loc="outside right upper", frameon=False,
+               title="top view: every joint axis\nperpendicular to the page",
+               title_fontsize=8, alignment="left")
+    return fig
+
+
+def _spatial_sketch(robot, pts, arrows):
+    from mpl_toolkits.mplot3d import proj3d  # noqa: PLC0415
+
     reach = max(float(np.max(np.linalg.norm(pts - pts[0], axis=1))), 0.05)
     length = 0.22 * reach
-    fig = _figure(6.4, 4.4)
-    ax = fig.add_subplot(projection="3d")
-    ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], color="#55606e", linewidth=3.0, solid_capstyle="round")
+    joint_tips = arrows.joint_origin + length * arrows.joint_axis
+    rotor_tips = arrows.rotor_origin + 1.35 * length * arrows.rotor_axis
+    fig = _figure(6.4, 4.6)
+    ax = fig.add_subplot(projection="3d", computed_zorder=False)
+    ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], color=LINK_COLOR, linewidth=3.0,
+            solid_capstyle="round")
     ax.scatter(*pts[0], s=60, color="#34495e", marker="s", depthshade=False)
     ax.quiver(*arrows.joint_origin.T, *(length * arrows.joint_axis).T, color=JOINT_AXIS_COLOR,
               linewidth=1.8, arrow_length_ratio=0.2)
     ax.quiver(*arrows.rotor_origin.T, *(1.35 * length * arrows.rotor_axis).T,
               color=ROTOR_AXIS_COLOR, linewidth=0.9, arrow_length_ratio=0.15)
     ax.scatter(*arrows.joint_origin.T, s=28, color=JOINT_AXIS_COLOR, depthshade=False)
-    for name, o, z in zip(robot.joint_names, arrows.joint_origin, arrows.joint_axis):
-        tip = o + 1.5 * length * z
-        ax.text(*tip, name, fontsize=9, fontweight="bold", color="#1b5e20")
-    every = np.vstack([pts, arrows.joint_origin + 1.5 * length * arrows.joint_axis,
-                       arrows.rotor_origin + 1.35 * length * arrows.rotor_axis])
+    every = np.vstack([pts, joint_tips, rotor_tips])
     lo, hi = every.min(axis=0), every.max(axis=0)
-    span = np.maximum(hi - lo, 0.15 * reach)
+    span = np.maximum(hi - lo, 0.12 * reach)
     mid = 0.5 * (lo + hi)
     for setter, m, s in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), mid, span):
-        setter(m - 0.55 * s, m + 0.55 * s)
-    ax.set_box_aspect(tuple(span))
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_zlabel("z [m]")
-    ax.view_init(elev=28, azim=-62)
-    ax.tick_params(labelsize=7)
-    from matplotlib.lines import Line2D  # noqa: PLC0415
+        setter(m - 0.52 * s, m + 0.52 * s)
+    ax.set_box_aspect(tuple(span), zoom=0.98)
+    ax.view_init(elev=24, azim=-58)
+    ax.set_xlabel("x [m]", labelpad=1)
+    ax.set_ylabel("y [m]", labelpad=1)
+    ax.set_zlabel("z [m]", labelpad=1)
+    ax.tick_params(labelsize=7, pad=0)
 
-    ax.legend(handles=[Line2D([], [], color="#55606e", linewidth=3, label="links"),
-                       Line2D([], [], color=JOINT_AXIS_COLOR, linewidth=2, label="joint axes z_j"),
-                       Line2D([], [], color=ROTOR_AXIS_COLOR, linewidth=1,
-                              label="rotor axes z_mi (tilt x10)")],
-              loc="upper left", frameon=False)
-    return _svg(fig, "robot", tight=True)
+    # Names placed in the projected picture, away from every line and from each other.
+    def project(p):
+        x, y, _ = proj3d.proj_transform(p[:, 0], p[:, 1], p[:, 2], ax.get_proj())
+        return np.stack([x, y], axis=1)
+
+    s = np.linspace(0, 1, 5)[:, None]
+    lines = np.vstack([_segment_samples(pts)]
+                      + [o + s * (t - o) for o, t in zip(arrows.joint_origin, joint_tips)]
+                      + [o + s * (t - o) for o, t in zip(arrows.rotor_origin, rotor_tips)])
+    flat, anchors = project(lines), project(arrows.joint_origin)
+    scale = max(float(np.ptp(flat, axis=0).max()), 1e-12)
+    offsets = label_offsets(anchors / scale, flat / scale, 0.07) * scale
+    for name, (x, y), (dx, dy) in zip(robot.joint_names, anchors, offsets):
+        ax.annotate(name, (x, y), xytext=(x + dx, y + dy), textcoords="data", fontsize=9,
+                    fontweight="bold", color="#1b5e20", ha="center", va="center",
+                    annotation_clip=False)
+    fig.legend(handles=_legend_handles(False), loc="outside right center", frameon=False)
+    return fig
 
 
 # ------------------------------------------------------------------------------ verification
@@ -251,29 +399,85 @@ def draw_torques(fig, t, tau, names, limits, title: str, ylabel: str) -> None:
 
 
 @with_rc
-def sensor_figure(t, tau_s, tau_s_meas, names) -> str:
-    """True sensor torques tau_s,i(t) and the measurement error (measured - true)."""
-    fig = _figure(7.6, 4.2)
-    draw_sensors(fig, t, tau_s, tau_s_meas, names)
+def sensor_figure(t, tau_s, tau_s_meas, names, full_scale=None, error_bound=None) -> str:
+    """True sensor torques tau_s,i(t), each sensor's peak load against its full scale, and the
+    measurement error (measured - true) with the sensor's error bound."""
+    fig = _figure(7.6, sensor_height(tau_s, tau_s_meas))
+    draw_sensors(fig, t, tau_s, tau_s_meas, names, full_scale, error_bound)
     return _svg(fig, "sensor")
 
 
-def draw_sensors(fig, t, tau_s, tau_s_meas, names) -> None:
+def sensor_height(tau_s, tau_s_meas) -> float:
+    """Height [in] of the sensor panel: lower when there is no reading error to draw."""
+    return 4.2 if _reading_error(tau_s, tau_s_meas) else 3.2
+
+
+def _reading_error(tau_s, tau_s_meas) -> bool:
+    return bool(np.size(tau_s)) and bool(np.any(np.asarray(tau_s_meas) != np.asarray(tau_s)))
+
+
+def draw_sensors(fig, t, tau_s, tau_s_meas, names, full_scale=None, error_bound=None) -> None:
     """Draw :func:`sensor_figure` into ``fig``: ``t`` (N,) [s], true and measured sensor torques
-    ``tau_s``, ``tau_s_meas`` (N, n) [N m]."""
-    top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=(2, 1))
+    ``tau_s``, ``tau_s_meas`` (N, n) [N m]; ``full_scale`` (n,) [N m] each sensor's range (a bar
+    of its peak |tau_s| as a percentage of it), ``error_bound`` (n,) [N m] the bound d on each
+    reading's error (nonlinearity, ripple, noise, resolution; not the delay), drawn +-d dotted.
+
+    With ideal sensors (every reading equal to the true torque) the error panel is left out and
+    the title says so: a flat zero line tells nothing."""
+    tau_s, tau_s_meas = np.asarray(tau_s, float), np.asarray(tau_s_meas, float)
+    error = _reading_error(tau_s, tau_s_meas)
+    bars = full_scale is not None and len(names) > 0
+    grid = fig.add_gridspec(2 if error else 1, 2 if bars else 1,
+                            height_ratios=(2, 1) if error else None,
+                            width_ratios=(3.2, 1) if bars else None)
+    top = fig.add_subplot(grid[0, 0])
     for i, joint in enumerate(names):
         tt, yy = envelope(t, tau_s[:, i])
         top.plot(tt, yy, color=color(i), label=joint)
-        tt, yy = envelope(t, tau_s_meas[:, i] - tau_s[:, i])
-        bottom.plot(tt, yy, color=color(i), linewidth=0.8)
     top.set_ylabel("true tau_s [N m]")
-    top.set_title("Joint torque sensors (link side)", loc="left")
-    fig.legend(loc="outside right upper", frameon=False)
-    bottom.set_ylabel("measured - true\n[N m]")
-    bottom.set_xlabel("t [s]")
-    for ax in (top, bottom):
-        ax.margins(x=0)
+    top.set_title("Joint torque sensors (link side)" + ("" if error else ": ideal, reading = true"),
+                  loc="left")
+    top.margins(x=0)
+    if bars:
+        side = fig.add_subplot(grid[:, 1])
+        peak = np.abs(tau_s).max(axis=0) if tau_s.size else np.zeros(len(names))
+        fs = np.array([math.nan if f is None else float(f) for f in full_scale])
+        use = 100.0 * peak / fs
+        rows = np.arange(len(names))[::-1]
+        side.barh(rows, use, color=[color(i) for i in range(len(names))], height=0.6)
+        side.axvline(100.0, color=BOUND_COLOR, linewidth=1.2)
+        for y, u, p, f in zip(rows, use, peak, fs):
+            side.text(min(u, 100.0) + 3, y, f"{p:.3g} / {f:.3g} N m", va="center",
+                      fontsize=7)
+        side.set_yticks(rows, names)
+        for label, i in zip(side.get_yticklabels(), range(len(names))):
+            label.set_color(color(i))
+        side.set_xlim(0, max(140.0, 1.15 * float(np.nanmax(use)) if np.isfinite(use).any()
+                             else 140.0))
+        side.set_xlabel("peak |tau_s| / full scale [%]")
+        side.set_title("sensor range used", loc="left")
+        side.grid(axis="y", visible=False)
+    if error:
+        bottom = fig.add_subplot(grid[1, 0], sharex=top)
+        top.tick_params(labelbottom=False)
+        for i, _ in enumerate(names):
+            tt, yy = envelope(t, tau_s_meas[:, i] - tau_s[:, i])
+            bottom.plot(tt, yy, color=color(i), linewidth=0.8)
+        top_err = float(np.max(np.abs(tau_s_meas - tau_s)))
+        if error_bound is not None:
+            for i, d in enumerate(error_bound):
+                if d is not None and 0 < d <= 3 * top_err:
+                    for sgn in (1, -1):
+                        bottom.axhline(sgn * d, color=color(i), linestyle=":", linewidth=0.9)
+                    top_err = max(top_err, d)
+        bottom.set_ylim(-1.1 * top_err, 1.1 * top_err)
+        bottom.set_ylabel("measured - true\n[N m]")
+        bottom.set_xlabel("t [s]")
+        bottom.margins(x=0)
+    else:
+        top.set_xlabel("t [s]")
+    if not bars:  # else the bars' labels, in the joints' colours, are the legend
+        fig.legend(*top.get_legend_handles_labels(), loc="outside right upper", frameon=False)
 
 
 # ------------------------------------------------------------------------------ sensor sweep
@@ -284,10 +488,20 @@ def sweep_figure(parameter: str, unit: str, values, t_runs, e_runs, joint: int, 
     the first when that is 0 (the ideal sensor; else e(t) itself), like the paper's Fig. 3-5
     lower panels: the curves of e alone would overlay; right: max|e| of every joint against the
     value, with its certified bound at that value (``bounds[k][i]``, dashed)."""
+    fig = _figure(7.6, 3.3)
+    draw_sweep(fig, parameter, unit, values, t_runs, e_runs, joint, names, max_errors, bounds,
+               display_scale, display_unit)
+    return _svg(fig, f"sweep-{parameter}")
+
+
+def draw_sweep(fig, parameter: str, unit: str, values, t_runs, e_runs, joint: int, names,
+               max_errors, bounds, display_scale: float = 1.0, display_unit: str = "") -> None:
+    """Draw :func:`sweep_figure` into ``fig``: ``t_runs`` per value (N,) [s], ``e_runs`` per
+    value (N, n) [rad] (empty where the point could not be designed), ``max_errors`` and
+    ``bounds`` per value (n,) [rad] or None."""
     from matplotlib import colormaps  # noqa: PLC0415
 
     cmap = colormaps["viridis"]
-    fig = _figure(7.6, 3.3)
     left, right = fig.subplots(1, 2, width_ratios=(1.35, 1))
     relative = len(values) > 1 and values[0] == 0 and len(e_runs[0]) > 0
     base = e_runs[0][:, joint] if relative else None
@@ -304,10 +518,11 @@ def sweep_figure(parameter: str, unit: str, values, t_runs, e_runs, joint: int, 
     scale, aunit = _scale(every_e or [1e-9])
     shown = [v * display_scale for v in values]
     label_unit = display_unit or unit
-    for k, t, y in curves:
+    for k, t, y in curves:  # the larger values' curves below, so that none hides another
         tt, yy = envelope(t, y)
         left.plot(tt, scale * yy, color=cmap(0.85 * k / max(1, len(values) - 1)),
-                  linewidth=0.9, label=f"{shown[k]:g} {label_unit}".strip())
+                  linewidth=0.9, label=f"{shown[k]:g} {label_unit}".strip(),
+                  zorder=3 + len(values) - k)
     left.set_xlabel("t [s]")
     what = "e - e_ideal" if relative else "e"
     left.set_ylabel(f"{names[joint]}: {what} [{aunit}]")
@@ -337,7 +552,6 @@ def sweep_figure(parameter: str, unit: str, values, t_runs, e_runs, joint: int, 
     right.set_title("worst error (dashed: bound)", loc="left")
     handles, labels = right.get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside right upper", frameon=False, fontsize=7)
-    return _svg(fig, f"sweep-{parameter}")
 
 
 # ------------------------------------------------------------------------- figures for Python
@@ -352,7 +566,7 @@ def run_figure(t, e, names, bounds, tau, motor_limits, tau_s, tau_s_meas, envelo
     (default: at ``t``); ``bounds`` (n,) [rad]; ``tau`` (N, n) [N m]; ``motor_limits`` (n,)
     [N m]; ``tau_s``, ``tau_s_meas`` (N, n) [N m]; ``envelopes``: per joint (t [s], E [rad]).
     """
-    heights = (tracking_height(len(names)), 2.8, 4.2)
+    heights = (tracking_height(len(names)), 2.8, sensor_height(tau_s, tau_s_meas))
     fig = _figure(7.6, sum(heights))
     top, middle, bottom = fig.subfigures(3, 1, height_ratios=heights)
     draw_tracking(top, t if t_error is None else t_error, e, names, bounds, transient,

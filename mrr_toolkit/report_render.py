@@ -179,7 +179,7 @@ def _robot_section(d: dict, has_view: bool) -> Section:
         for name, _ in FRICTION:
             nom = m["friction"]["nominal"][name]
             lo, hi = m["friction"]["low"][name], m["friction"]["high"][name]
-            cells.append(Cell(f"{fmt(nom)} ({fmt(lo)} … {fmt(hi)})",
+            cells.append(Cell(f"{fmt(nom)} ({fmt(lo)}\u00a0…\u00a0{fmt(hi)})",
                               (f"{p}.friction.nominal.{name}", f"{p}.friction.low.{name}",
                                f"{p}.friction.high.{name}"), True))
         cells.append(N(d, f"{p}.friction.rho_f"))
@@ -391,21 +391,28 @@ def _verification_section(d: dict) -> Section:
     v = d["verify"]
     s = Section("verification", "5. Verification")
     passed = v["verdict"] == "pass"
-    s.blocks.append(Para(f"Verdict: **{'PASS' if passed else 'FAIL'}**" + (
-        " — every joint stays within its predicted bound, the joints below keep within the "
-        "velocity and acceleration bounds the joints above assume, no motor saturates, no sensor "
-        "leaves its range." if passed else f" — {len(v['reasons'])} reason(s):"),
-        "verdict-pass" if passed else "verdict-fail"))
+    label = VERDICTS.get(v["verdict"], ("fail", v["verdict"].upper()))[1]
+    why = (" — every joint stays within its predicted bound, the joints below keep within the "
+           "velocity and acceleration bounds the joints above assume, no motor saturates, no "
+           "sensor leaves its range." if passed else
+           " — every check held, but no certificate covers what ran; "
+           f"{len(v['reasons'])} reason(s):" if v["verdict"] == "not-certified" else
+           f" — {len(v['reasons'])} reason(s):")
+    s.blocks.append(Para(f"Verdict: **{label}**" + why,
+                         {"pass": "verdict-pass", "not-certified": "verdict-nocert"}.get(
+                             v["verdict"], "verdict-fail")))
     if v["reasons"]:
         s.blocks.append(Bullets(tuple(v["reasons"]), "reasons"))
     s.blocks.append(Para("Scenario: " + _scenario_text(v)))
     rows = []
     for i, j in enumerate(v["joints"]):
         p = f"verify.joints.{i}"
-        used = j["max_abs_error"] / j["predicted_bound"] if j["predicted_bound"] else math.inf
+        finite = _finite_bound(j["predicted_bound"])
+        used = j["max_abs_error"] / j["predicted_bound"] if finite else math.nan
         rows.append((T(f"**{j['name']}**"), N(d, f"{p}.max_abs_error", "e"),
                      N(d, f"{p}.predicted_bound", "e"),
-                     T(f"{100 * used:.0f} %", "ok" if used <= 1 else "bad"),
+                     T(f"{100 * used:.0f} %", "ok" if used <= 1 else "bad") if finite
+                     else T("–"),
                      N(d, f"{p}.rms_error", "e"),
                      Cell(f"{fmt(j['max_velocity'])} / {fmt(j['vel_bound'])}",
                           (f"{p}.max_velocity", f"{p}.vel_bound"), True),
@@ -447,7 +454,8 @@ def _sweep_section(d: dict) -> Section:
                 infeasible.append(f"{entry['parameter']} {fmt(run['value'])}: "
                                   f"{run['reasons'][0]}")
             rows.append((T(entry["parameter"]), N(d, f"{p}.value"),
-                         T(run["verdict"].upper(), "ok" if ok else "bad"),
+                         T(VERDICTS.get(run["verdict"], (None, run["verdict"].upper()))[1],
+                           "ok" if ok else "bad"),
                          *(Cell(f"{fmt(run['max_abs_error'][i], 'e')} / "
                                 f"{fmt(run['predicted_bound'][i], 'e')}",
                                 (f"{p}.max_abs_error.{i}", f"{p}.predicted_bound.{i}"), True)
@@ -602,32 +610,38 @@ p { margin:8px 0; max-width:980px; }
 .badge { display:inline-block; padding:2px 12px; border-radius:999px; color:#fff;
   font-weight:700; letter-spacing:.05em; }
 .badge.pass { background:var(--ok); } .badge.fail { background:var(--bad); }
+.badge.nocert { background:var(--warn); }
 nav { font-size:14px; margin-top:10px; }
 nav a { margin-right:14px; color:var(--accent); text-decoration:none; white-space:nowrap; }
 a { color:var(--accent); }
-.scroll { overflow-x:auto; margin:10px 0 16px; }
-table { border-collapse:collapse; font-size:13px; }
+.scroll { overflow-x:auto; margin:10px 0 16px; max-width:100%; }
+table { border-collapse:collapse; font-size:13px; max-width:100%; }
 caption { caption-side:top; text-align:left; font-weight:600; padding:0 0 6px; color:var(--ink); }
-th, td { border-bottom:1px solid var(--line); padding:4px 9px; text-align:left;
+th, td { border-bottom:1px solid var(--line); padding:4px 7px; text-align:left;
   vertical-align:top; }
 th { background:var(--band); font-weight:600; border-top:1px solid var(--line);
   vertical-align:bottom; }
 td.num { text-align:right; font-family:"DejaVu Sans Mono", ui-monospace, monospace;
   font-size:12.5px; white-space:nowrap; }
+td.num.brk { white-space:normal; min-width:5.5em; }
+table.wide { font-size:12px; } table.wide td.num { font-size:11.5px; }
+table.wide th, table.wide td { padding:4px 5px; }
 tbody tr:nth-child(even) td { background:#fafbfc; }
 td.nowrap { white-space:nowrap; }
 .ok { color:var(--ok); font-weight:600; } .bad { color:var(--bad); font-weight:600; }
 .warn { color:var(--warn); font-weight:600; } .new { color:var(--new); font-weight:600; }
 p.ok, p.bad { font-weight:normal; }
-.verdict-pass, .verdict-fail { padding:10px 14px; border-radius:8px; max-width:none; }
+.verdict-pass, .verdict-fail, .verdict-nocert { padding:10px 14px; border-radius:8px;
+  max-width:none; }
 .verdict-pass { background:#e8f5ec; border:1px solid #b7dfc3; }
+.verdict-nocert { background:#fdf5e3; border:1px solid #ecd49b; }
 .verdict-fail { background:#fdecea; border:1px solid #f3b8b2; }
 ul.reasons { color:var(--bad); margin:6px 0 10px; }
 td.src-datasheet { color:#1f5fa8; } td.src-derived { color:#5b3fa8; }
 td.src-remainder { color:#9a6700; } td.src-sensor { color:#0f7b7b; }
 figure { margin:14px 0 22px; }
 figure svg.fig { display:block; width:100%; max-width:920px; height:auto; }
-#fig-robot svg.fig { max-width:640px; }
+#fig-robot svg.fig { max-width:760px; }
 figcaption { color:var(--muted); font-size:13px; max-width:920px; margin-top:4px; }
 p.link { background:var(--band); padding:8px 12px; border-radius:6px; display:inline-block; }
 code { font-family:"DejaVu Sans Mono", ui-monospace, monospace; font-size:.92em;
@@ -637,35 +651,62 @@ footer { margin:40px 0 30px; padding-top:12px; border-top:1px solid var(--line);
 """
 
 
+#: A table of this many columns or more is set tighter (class ``wide``), so that it fits 1280 px.
+WIDE_COLUMNS = 10
+
+
 def _html_table(t: Table) -> str:
     head = "".join(f"<th>{html_text(h)}</th>" for h in t.head)
     body = []
     for row in t.rows:
         cells = []
         for c in row:
-            cls = " ".join(x for x in ("num" if c.num else "", c.cls) if x)
+            cls = " ".join(x for x in ("num" if c.num else "", "brk" if breakable(c) else "",
+                                       c.cls) if x)
             attrs = (f' class="{cls}"' if cls else "") + (
                 f' data-key="{html.escape(" ".join(c.keys))}"' if c.keys else "")
             cells.append(f"<td{attrs}>{html_text(c.text)}</td>")
         body.append("<tr>" + "".join(cells) + "</tr>")
-    return (f'<div class="scroll"><table id="{t.id}"><caption>{html_text(t.caption)}</caption>'
+    wide = ' class="wide"' if len(t.head) >= WIDE_COLUMNS else ""
+    return (f'<div class="scroll"><table id="{t.id}"{wide}><caption>{html_text(t.caption)}'
+            '</caption>'
             f"<thead><tr>{head}</tr></thead><tbody>\n" + "\n".join(body)
             + "\n</tbody></table></div>")
 
 
+#: How each verdict of ``verify --json`` is shown: (badge class, label).
+VERDICTS = {"pass": ("pass", "PASS"), "fail": ("fail", "FAIL"),
+            "not-certified": ("nocert", "NOT CERTIFIED")}
+
+
+def _finite_bound(b) -> bool:
+    return b is not None and math.isfinite(b) and b > 0
+
+
+def envelope_use(joints: list[dict]) -> float:
+    """The largest max|e| / predicted bound over the joints with a finite bound (NaN: none)."""
+    return max((j["max_abs_error"] / j["predicted_bound"] for j in joints
+                if _finite_bound(j["predicted_bound"])), default=math.nan)
+
+
+def breakable(c: Cell) -> bool:
+    """Whether a numeric cell holds several numbers (a list, a range, a pair "a / b" or
+    "a → b") and may wrap between them, so that wide tables fit the page."""
+    return c.num and bool(re.search(r", | / | → | \(", c.text))
+
+
 def _summary_cards(d: dict) -> str:
     v, b = d["verify"], d["bounds"]
-    passed = v["verdict"] == "pass"
-    used = max((j["max_abs_error"] / j["predicted_bound"] for j in v["joints"]
-                if j["predicted_bound"]), default=math.nan)
-    cards = [("verdict", f'<span class="badge {"pass" if passed else "fail"}">'
-                         f'{"PASS" if passed else "FAIL"}</span>'),
+    cls, label = VERDICTS.get(v["verdict"], ("fail", v["verdict"].upper()))
+    used = envelope_use(v["joints"])
+    cards = [("verdict", f'<span class="badge {cls}">{label}</span>'),
              ("joints", f"{len(b['joints'])}"),
              ("gains", html.escape(b["preset"] + (f", |e| ≤ {fmt(b['target_error'])} rad"
                                                   if b["preset"] == "auto" else " (eq. 38)"))),
              ("control rate", f"{fmt(b['control_rate'])} Hz"),
              ("Property 1", "holds" if b["property1_holds"] else "violated"),
-             ("worst max|e| / bound", f"{100 * used:.0f} %"),
+             ("worst max|e| / bound", "– (no finite bound)" if math.isnan(used)
+              else f"{100 * used:.0f} %"),
              ("simulated", f"{fmt(v['scenario']['duration'])} s" + (
                  f" × {1 + v['samples']} runs" if v["samples"] else ""))]
     return '<div class="cards">' + "".join(

@@ -173,6 +173,16 @@ def planar_json(planar):
 
 
 @pytest.fixture(scope="module")
+def arm6(tmp_path_factory):
+    """spatial_arm6's report with the sensor sweep (1 s scenario): not certified, exit 3."""
+    from mrr_config import main
+
+    out = tmp_path_factory.mktemp("arm6") / "arm"
+    code = main(["report", "spatial_arm6", "-o", str(out), "--duration", "1", "--sensor-sweep"])
+    return out, code
+
+
+@pytest.fixture(scope="module")
 def built(tmp_path_factory):
     """A report object (the library's), for the tests of writing it."""
     from mrr_toolkit.report import build_report
@@ -323,12 +333,16 @@ def test_reconfiguration_section_lists_no_change_below(planar):
 
 
 # ----------------------------------------------------------------------- other robots, options
-def test_spatial_arm_report(cli, tmp_path):
-    out = tmp_path / "arm"
-    result = cli(["report", "spatial_arm6", "-o", str(out), "--duration", "1", "--sensor-sweep"])
-    assert result.code == 3 and "report.html" in result.out  # written, not certified
+def test_spatial_arm_report(arm6, cli, tmp_path):
+    out, code = arm6
+    assert code == 3 and (out / "report.html").is_file()  # written, not certified
     data = json.loads((out / "report.json").read_text(encoding="utf-8"))
     assert data["verify"]["verdict"] == "not-certified"
+    text = (out / "report.html").read_text(encoding="utf-8")
+    # said as it is: neither a pass nor a fail, and no "0 %" of an infinite bound
+    assert '<span class="badge nocert">NOT CERTIFIED</span>' in text
+    assert "Verdict: <b>NOT CERTIFIED</b>" in text and "FAIL" not in text
+    assert "– (no finite bound)" in text
     bounds_file = tmp_path / "b.json"
     assert cli(["bounds", "spatial_arm6", "--target-error", "0.001", "--duration", "1",
                 "--json", str(bounds_file)]).code == 3
@@ -346,6 +360,7 @@ def test_spatial_arm_report(cli, tmp_path):
     assert len(page.tables["table-verification"]) == 1 + 6
     assert len(page.tables["table-coupling"]) == 1 + 15 + 20  # pairs and triples of 6 joints
     assert page.svg_in["fig-tracking"] == 1
+    assert [r[3] for r in page.tables["table-verification"][1:]] == ["–"] * 6  # "used"
     # a sensor 5 % worse than the datasheet: no gains reach the 1 mrad target; said, not crashed
     ripple = data["sensor_sweep"]["parameters"][0]
     bad = ripple["runs"][ripple["values"].index(0.05)]
@@ -497,6 +512,247 @@ def test_output_is_deterministic_but_for_the_wall_time(built, tmp_path):
     assert a["report.html"].decode("utf-8").count("<svg") == 4
 
 
+# ----------------------------------------------------------------------------------- figures
+def drawn(fig):
+    """``fig`` laid out and drawn (Agg, no pyplot); returns its renderer."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    return canvas.get_renderer()
+
+
+def _line_points(line):
+    """Display coordinates of ``line``, densified (20 points per segment) so that a segment that
+    crosses a box without a vertex in it is seen."""
+    import numpy as np
+
+    xy = line.get_transform().transform(np.asarray(line.get_xydata(), float))
+    xy = xy[np.all(np.isfinite(xy), axis=1)]
+    if len(xy) < 2:
+        return xy
+    s = np.linspace(0, 1, 20, endpoint=False)[:, None]
+    return np.vstack([a + s * (b - a) for a, b in zip(xy[:-1], xy[1:])] + [xy[-1:]])
+
+
+def legends_clear(fig) -> list[str]:
+    """Every legend of ``fig`` that lies over a drawn curve: [] when none does."""
+    import numpy as np
+
+    renderer = drawn(fig)
+    legends = list(fig.legends) + [ax.get_legend() for ax in fig.axes if ax.get_legend()]
+    over = []
+    for legend in legends:
+        box = legend.get_window_extent(renderer)
+        for ax in fig.axes:
+            for line in ax.get_lines():
+                pts = _line_points(line)
+                inside = ((pts[:, 0] > box.x0) & (pts[:, 0] < box.x1) & (pts[:, 1] > box.y0)
+                          & (pts[:, 1] < box.y1))
+                if np.any(inside):
+                    over.append(f"legend {[t.get_text() for t in legend.get_texts()][:2]} over "
+                                f"{line.get_label()!r} in {ax.get_title() or ax.get_ylabel()!r}")
+    return over
+
+
+def data_range(ax):
+    """(lo, hi) of every y value drawn in data coordinates on ``ax`` (lines, horizontal lines;
+    not vertical lines, whose y is in axes coordinates)."""
+    import numpy as np
+
+    ys = []
+    for line in ax.get_lines():
+        _, y_in_data = line.get_transform().contains_branch_seperately(ax.transData)
+        if y_in_data:
+            y = np.asarray(line.get_ydata(), float)
+            ys.append(y[np.isfinite(y)])
+    ys = np.concatenate(ys) if ys else np.zeros(0)
+    return (float(ys.min()), float(ys.max())) if ys.size else None
+
+
+def y_fits(ax, factor: float = 1.35) -> str | None:
+    """None when the y-limits of ``ax`` hold all its data and span at most ``factor`` times its
+    range (in decades on a log axis); else what is wrong."""
+    import math
+
+    span = data_range(ax)
+    if span is None:
+        return None
+    lo, hi = sorted(ax.get_ylim())
+    dlo, dhi = span
+    if lo > dlo + 1e-12 * abs(dlo) or hi < dhi - 1e-12 * abs(dhi):
+        return f"{ax.get_ylabel()!r}: data {span} outside the limits {(lo, hi)}"
+    if ax.get_yscale() == "log":
+        shown, data = math.log10(hi / lo), max(math.log10(dhi / dlo), 0.3)
+    else:
+        shown, data = hi - lo, dhi - dlo
+    if data > 0 and shown > factor * data:
+        return f"{ax.get_ylabel()!r}: limits {(lo, hi)} for data {span}"
+    return None
+
+
+def _boxes_overlap(a, b) -> bool:
+    return a.x0 < b.x1 and b.x0 < a.x1 and a.y0 < b.y1 and b.y0 < a.y1
+
+
+def _name_boxes(fig, names):
+    renderer = drawn(fig)
+    texts = [t for ax in fig.axes for t in ax.texts if t.get_text() in names]
+    assert sorted(t.get_text() for t in texts) == sorted(names)
+    return [t.get_window_extent(renderer) for t in texts]
+
+
+def _robot(name):
+    import mrr_toolkit as mrr
+    from mrr_toolkit.report import sketch_pose
+
+    model = mrr.robot_model(mrr.load_robot(name))
+    return model, sketch_pose(model)
+
+
+def test_the_planar_robot_is_drawn_in_its_plane_filling_the_figure():
+    import numpy as np
+    import pinocchio as pin
+
+    from mrr_toolkit import report_figures as rf
+
+    model, q = _robot("paper_planar3")
+    fig = rf.sketch_figure(model, q)
+    (ax,) = fig.axes
+    assert ax.name == "rectilinear"  # no 3-D box, no z axis for a robot that moves in x-y
+    data = model.model.createData()
+    pin.framesForwardKinematics(model.model, data, q)
+    joints = np.array([data.oMi[k].translation for k in range(1, model.model.njoints)
+                       if "rotor" not in model.model.names[k]])
+    assert np.ptp(joints[:, 2]) < 1e-12  # the oracle: a planar chain
+    frames = np.array([f.translation for f in data.oMf])  # every frame, the tool's included
+    spans = [np.ptp(ax.get_xlim()), np.ptp(ax.get_ylim())]
+    # limits fit the chain, base to tool, with a margin (no empty half): at most 1.3 times the
+    # frames' extent along the longer side, and the figure's long side is the chain's
+    extent = np.ptp(frames[:, :2], axis=0)
+    assert max(spans) <= 1.3 * max(extent)
+    lo = [min(ax.get_xlim()), min(ax.get_ylim())]
+    hi = [max(ax.get_xlim()), max(ax.get_ylim())]
+    shown = {tuple(sorted((lo[k], hi[k]))) for k in range(2)}
+    for k in range(2):  # every joint inside the limits of the axis that shows its coordinate
+        assert any(a <= joints[:, k].min() and joints[:, k].max() <= b for a, b in shown)
+    # the joint names touch neither each other nor a joint marker
+    boxes = _name_boxes(fig, list(model.joint_names))
+    for i, a in enumerate(boxes):
+        assert not any(_boxes_overlap(a, b) for b in boxes[i + 1:])
+    markers = ax.transData.transform(ax.collections[1].get_offsets())
+    for box in boxes:
+        assert not any(box.contains(x, y) for x, y in markers)
+    assert legends_clear(fig) == []
+
+
+def test_the_spatial_sketch_fits_its_chain_and_names_overlap_nothing():
+    from mrr_toolkit import report_figures as rf
+    from mrr_toolkit.view import axis_arrows
+
+    model, q = _robot("spatial_arm6")
+    fig = rf.sketch_figure(model, q)
+    (ax,) = fig.axes
+    assert ax.name == "3d"
+    arrows = axis_arrows(model, q, 10.0)
+    z = arrows.joint_origin[:, 2]
+    zlo, zhi = ax.get_zlim()
+    assert zlo <= z.min() and zhi >= z.max()
+    assert zhi - zlo <= 1.6 * (z.max() - z.min()) + 0.3  # the chain and its axis arrows
+    boxes = _name_boxes(fig, list(model.joint_names))
+    for i, a in enumerate(boxes):
+        assert not any(_boxes_overlap(a, b) for b in boxes[i + 1:]), model.joint_names[i]
+
+
+def test_label_offsets_go_where_nothing_is():
+    import numpy as np
+
+    from mrr_toolkit.report_figures import label_offsets
+
+    # one anchor with obstacles on three sides: the label goes to the open one (+x)
+    obstacles = np.array([[-1.0, 0.0], [0.0, 1.0], [0.0, -1.0], [-0.7, 0.7], [-0.7, -0.7]])
+    (offset,) = label_offsets(np.zeros((1, 2)), obstacles, 0.5)
+    assert offset == pytest.approx([0.5, 0.0], abs=1e-12)
+    # two anchors at one point: the second label avoids the first
+    a, b = label_offsets(np.zeros((2, 2)), np.array([[5.0, 5.0]]), 1.0)
+    assert np.linalg.norm(a - b) > 1.0
+
+
+def test_sensor_panel_shows_full_scale_and_leaves_out_a_flat_error():
+    import numpy as np
+    from matplotlib.figure import Figure
+
+    from mrr_toolkit import report_figures as rf
+
+    t = np.linspace(0.0, 2.0, 2001)
+    tau = np.stack([120 * np.sin(np.pi * t), 6 * np.cos(np.pi * t)], axis=1)  # [N m]
+    full_scale = [200.0, 30.0]
+    ideal = Figure(layout="constrained")
+    rf.draw_sensors(ideal, t, tau, tau.copy(), ["a", "b"], full_scale, [0.0, 0.0])
+    assert not any("measured" in ax.get_ylabel() for ax in ideal.axes)  # no flat zero line
+    (bars,) = [ax for ax in ideal.axes if "full scale" in ax.get_xlabel()]
+    widths = [p.get_width() for p in sorted(bars.patches, key=lambda p: -p.get_y())]
+    assert widths == pytest.approx([100 * 120 / 200, 100 * 6 / 30], rel=1e-6)  # peak / FS
+    assert bars.get_xlim()[1] >= 100  # the full scale itself is in view
+    assert [y_fits(ax) for ax in ideal.axes] == [None, None]
+    assert legends_clear(ideal) == []
+
+    err = 0.4 * np.sin(40 * t)  # a reading error of 0.4 N m on the first sensor
+    meas = tau + np.stack([err, np.zeros_like(t)], axis=1)
+    real = Figure(layout="constrained")
+    rf.draw_sensors(real, t, tau, meas, ["a", "b"], full_scale, [0.5, 0.05])
+    (panel,) = [ax for ax in real.axes if "measured" in ax.get_ylabel()]
+    lo, hi = panel.get_ylim()
+    assert hi >= 0.5 and lo <= -0.5 and hi - lo <= 2.4 * 0.5  # error and its bound d
+    assert sorted({round(abs(y), 9) for line in panel.get_lines()[2:]
+                   for y in line.get_ydata()}) == [0.05, 0.5]  # +-d of each sensor
+    assert all(y_fits(ax) is None for ax in real.axes)
+
+
+def test_sweep_curves_of_larger_values_lie_below():
+    import numpy as np
+    from matplotlib.figure import Figure
+
+    from mrr_toolkit import report_figures as rf
+
+    t = np.linspace(0.0, 1.0, 501)
+    values = (0.0, 0.02, 0.05, 0.1)
+    runs = [np.stack([np.zeros_like(t), 1e-6 * (1 + 40 * v) * np.sin(9 * t)], axis=1)
+            for v in values]  # each sensor value adds an error proportional to it
+    fig = Figure(layout="constrained")
+    rf.draw_sweep(fig, "ripple", "fraction", values, [t] * 4, runs, 1, ["j1", "j2"],
+                  [np.abs(e).max(axis=0).tolist() for e in runs], [[1e-5, 2e-5]] * 4, 100, "%")
+    left = fig.axes[0]
+    lines = left.get_lines()
+    amplitude = [np.abs(line.get_ydata()).max() for line in lines]
+    assert len(lines) == 3 and amplitude == sorted(amplitude)  # e - e_ideal of 2, 5, 10 %
+    zorders = [line.get_zorder() for line in lines]
+    assert all(a > b for a, b in zip(zorders, zorders[1:]))  # the largest drawn beneath
+    assert y_fits(left) is None and legends_clear(fig) == []
+
+
+def test_the_run_figure_fits_its_data_and_keeps_legends_off_it():
+    import mrr_toolkit as mrr
+
+    config = mrr.load_robot("paper_planar3")
+    scenario = mrr.scenario_for(config, duration=1.0, overrides={"sensor": {"ripple": 0.02}})
+    fig = mrr.verify_scenario(scenario).plot()
+    problems = [y_fits(ax) for ax in fig.axes]
+    assert [p for p in problems if p] == []
+    assert legends_clear(fig) == []
+
+
+def test_every_table_is_in_a_scroll_container(arm6):
+    text = (arm6[0] / "report.html").read_text(encoding="utf-8")
+    tables = re.findall(r"(.{0,40})<table id=\"([^\"]+)\"( class=\"wide\")?", text)
+    assert len(tables) >= len(TABLES)
+    for before, table, wide in tables:
+        assert before.endswith('<div class="scroll">'), table
+    assert re.search(r"\.scroll \{[^}]*overflow-x:auto", text)
+    # the datasheet table has 13 columns: set tighter
+    assert dict((t, w) for _, t, w in tables)["table-datasheet"] == ' class="wide"'
+
+
 # ----------------------------------------------------------------------------------- browser
 def _need(reason: str):
     if REQUIRE_BROWSER:
@@ -504,8 +760,22 @@ def _need(reason: str):
     pytest.skip(reason)
 
 
-@pytest.mark.browser
-def test_page_renders_in_chromium_without_errors(planar):
+#: In the page at 1280 px: every element reaching past the viewport's right edge, and every
+#: table wider than its container (whose scroll bar would hide columns).
+TOO_WIDE = """() => {
+  const width = document.documentElement.clientWidth;
+  const past = [...document.querySelectorAll('body *')].filter(el => {
+    const r = el.getBoundingClientRect();
+    return r.width > 0 && r.right > width + 0.5;
+  }).map(el => el.tagName + '#' + (el.id || ''));
+  const tables = [...document.querySelectorAll('table')].filter(t =>
+    t.getBoundingClientRect().width > t.parentElement.clientWidth + 0.5).map(t => t.id);
+  return {width, scroll: document.documentElement.scrollWidth, past, tables};
+}"""
+
+
+def _chromium():
+    """(sync_playwright, Error, executable), or a skip with the reason."""
     try:
         from playwright.sync_api import Error, sync_playwright
     except ImportError:
@@ -513,6 +783,12 @@ def test_page_renders_in_chromium_without_errors(planar):
     exe = os.environ.get("MRR_CHROMIUM") or shutil.which("chromium") or "/usr/bin/chromium"
     if not Path(exe).is_file():
         _need(f"no Chromium executable at {exe} (install Debian's chromium or set MRR_CHROMIUM)")
+    return sync_playwright, Error, exe
+
+
+@pytest.mark.browser
+def test_page_renders_in_chromium_without_errors(planar):
+    sync_playwright, Error, exe = _chromium()
     uri = (planar[0] / "report.html").resolve().as_uri()
     with sync_playwright() as pw:
         try:
@@ -534,8 +810,10 @@ def test_page_renders_in_chromium_without_errors(planar):
                                   " s.getBoundingClientRect().height])")
             tables = page.evaluate("() => document.querySelectorAll('table').length")
             verdict = page.locator(".badge").inner_text()
+            wide = page.evaluate(TOO_WIDE)
         finally:
             browser.close()
+    assert wide == {"width": 1280, "scroll": 1280, "past": [], "tables": []}
     assert problems == []
     assert requested == [uri]  # nothing fetched but the page itself
     assert {s[0] for s in sizes} == set(FIGURES)
@@ -543,6 +821,27 @@ def test_page_renders_in_chromium_without_errors(planar):
         assert width > 400 and height > 150, figure
     assert tables >= len(TABLES) + 3
     assert verdict == "PASS"
+
+
+@pytest.mark.browser
+def test_a_six_joint_report_fits_1280_px(arm6):
+    """The widest tables (13 datasheet columns, six joints' sweep and gains) fit at 1280 px."""
+    sync_playwright, Error, exe = _chromium()
+    with sync_playwright() as pw:
+        try:
+            browser = pw.chromium.launch(executable_path=exe, args=CHROMIUM_ARGS)
+        except Error as exc:
+            _need(f"Chromium at {exe} does not start: {str(exc).splitlines()[0]}")
+        try:
+            page = browser.new_page(viewport={"width": 1280, "height": 900})
+            page.goto((arm6[0] / "report.html").resolve().as_uri())
+            page.wait_for_load_state("load")
+            wide = page.evaluate(TOO_WIDE)
+            badge = page.locator(".badge").inner_text()
+        finally:
+            browser.close()
+    assert wide == {"width": 1280, "scroll": 1280, "past": [], "tables": []}
+    assert badge == "NOT CERTIFIED"
 
 
 def test_the_report_is_stamped_with_its_date_and_a_digest_of_its_inputs(planar_json):
