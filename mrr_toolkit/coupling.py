@@ -183,8 +183,9 @@ def coupling_terms(robot_or_chain, q: np.ndarray, rotor: str = "actual",
 
 
 @intrinsic
-def _fma(typingctx, a, b, c):
-    """a * b + c rounded once (LLVM's fma), as the BLAS kernels behind numpy's matmul do."""
+def fused_multiply_add(typingctx, a, b, c):
+    """a * b + c rounded once (LLVM's fma), in compiled code: the BLAS kernels behind numpy's
+    matmul form 3-vector products so."""
     sig = types.float64(types.float64, types.float64, types.float64)
 
     def codegen(context, builder, signature, args):
@@ -196,8 +197,9 @@ def _fma(typingctx, a, b, c):
 
 
 @njit(cache=True)
-def _dot3(a0, a1, a2, b0, b1, b2):
-    return _fma(a2, b2, _fma(a1, b1, a0 * b0))
+def dot3(a0, a1, a2, b0, b1, b2):
+    """a . b as BLAS forms it: fused multiply-adds from the first component."""
+    return fused_multiply_add(a2, b2, fused_multiply_add(a1, b1, a0 * b0))
 
 
 @njit(cache=True)
@@ -219,8 +221,8 @@ def _sampled_kernel(R0, C, axis, rotor_local, perp, cross, axial, q, dots, tripl
         R[:, :] = R0
         for i in range(n):
             for a in range(3):
-                z[i, a] = _dot3(R[a, 0], R[a, 1], R[a, 2], axis[i, 0], axis[i, 1], axis[i, 2])
-                z_m[i, a] = _dot3(R[a, 0], R[a, 1], R[a, 2], rotor_local[i, 0],
+                z[i, a] = dot3(R[a, 0], R[a, 1], R[a, 2], axis[i, 0], axis[i, 1], axis[i, 2])
+                z_m[i, a] = dot3(R[a, 0], R[a, 1], R[a, 2], rotor_local[i, 0],
                                   rotor_local[i, 1], rotor_local[i, 2])
             if i < n - 1:
                 c, s = np.cos(q[row, i]), np.sin(q[row, i])
@@ -229,15 +231,15 @@ def _sampled_kernel(R0, C, axis, rotor_local, perp, cross, axial, q, dots, tripl
                         Rq[a, b] = c * perp[i, a, b] + s * cross[i, a, b] + axial[i, a, b]
                 for a in range(3):
                     for b in range(3):
-                        RR[a, b] = _dot3(R[a, 0], R[a, 1], R[a, 2], Rq[0, b], Rq[1, b], Rq[2, b])
+                        RR[a, b] = dot3(R[a, 0], R[a, 1], R[a, 2], Rq[0, b], Rq[1, b], Rq[2, b])
                 for a in range(3):
                     for b in range(3):
-                        R[a, b] = _dot3(RR[a, 0], RR[a, 1], RR[a, 2], C[i, 0, b], C[i, 1, b],
+                        R[a, b] = dot3(RR[a, 0], RR[a, 1], RR[a, 2], C[i, 0, b], C[i, 1, b],
                                         C[i, 2, b])
         p = 0
         for i in range(n):
             for j in range(i):
-                v = _dot3(z_m[i, 0], z_m[i, 1], z_m[i, 2], z[j, 0], z[j, 1], z[j, 2])
+                v = dot3(z_m[i, 0], z_m[i, 1], z_m[i, 2], z[j, 0], z[j, 1], z[j, 2])
                 dots[p, 0] = min(dots[p, 0], v)
                 dots[p, 1] = max(dots[p, 1], v)
                 p += 1
@@ -250,7 +252,7 @@ def _sampled_kernel(R0, C, axis, rotor_local, perp, cross, axial, q, dots, tripl
         for i in range(n):
             for j in range(i):
                 for k in range(j):
-                    v = _dot3(z_m[i, 0], z_m[i, 1], z_m[i, 2], x[j, k, 0], x[j, k, 1], x[j, k, 2])
+                    v = dot3(z_m[i, 0], z_m[i, 1], z_m[i, 2], x[j, k, 0], x[j, k, 1], x[j, k, 2])
                     triples[t, 0] = min(triples[t, 0], v)
                     triples[t, 1] = max(triples[t, 1], v)
                     t += 1

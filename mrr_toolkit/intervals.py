@@ -34,7 +34,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .coupling import ChainConstants, pair_indices, triple_indices
+from .coupling import ChainConstants, dot3, pair_indices, triple_indices
 
 TWO_PI = 2.0 * math.pi
 
@@ -243,14 +243,16 @@ def _cell_tables(lo, hi, n: int, budget: int):
 
 @njit(cache=True)
 def _lin3(m, l, kind, a0, a1, a2, b0, b1, b2):
+    """A v for v in [a, b], A = MATS[l, kind]: ``a @ A+^T + b @ A-^T`` (lo) and
+    ``b @ A+^T + a @ A-^T`` (hi), each product formed as numpy's matmul forms it (:func:`dot3`)."""
     P = m[l, kind, 0]
     N = m[l, kind, 1]
-    lo0 = (a0 * P[0, 0] + a1 * P[0, 1] + a2 * P[0, 2]) + (b0 * N[0, 0] + b1 * N[0, 1] + b2 * N[0, 2])
-    lo1 = (a0 * P[1, 0] + a1 * P[1, 1] + a2 * P[1, 2]) + (b0 * N[1, 0] + b1 * N[1, 1] + b2 * N[1, 2])
-    lo2 = (a0 * P[2, 0] + a1 * P[2, 1] + a2 * P[2, 2]) + (b0 * N[2, 0] + b1 * N[2, 1] + b2 * N[2, 2])
-    hi0 = (b0 * P[0, 0] + b1 * P[0, 1] + b2 * P[0, 2]) + (a0 * N[0, 0] + a1 * N[0, 1] + a2 * N[0, 2])
-    hi1 = (b0 * P[1, 0] + b1 * P[1, 1] + b2 * P[1, 2]) + (a0 * N[1, 0] + a1 * N[1, 1] + a2 * N[1, 2])
-    hi2 = (b0 * P[2, 0] + b1 * P[2, 1] + b2 * P[2, 2]) + (a0 * N[2, 0] + a1 * N[2, 1] + a2 * N[2, 2])
+    lo0 = dot3(a0, a1, a2, P[0, 0], P[0, 1], P[0, 2]) + dot3(b0, b1, b2, N[0, 0], N[0, 1], N[0, 2])
+    lo1 = dot3(a0, a1, a2, P[1, 0], P[1, 1], P[1, 2]) + dot3(b0, b1, b2, N[1, 0], N[1, 1], N[1, 2])
+    lo2 = dot3(a0, a1, a2, P[2, 0], P[2, 1], P[2, 2]) + dot3(b0, b1, b2, N[2, 0], N[2, 1], N[2, 2])
+    hi0 = dot3(b0, b1, b2, P[0, 0], P[0, 1], P[0, 2]) + dot3(a0, a1, a2, N[0, 0], N[0, 1], N[0, 2])
+    hi1 = dot3(b0, b1, b2, P[1, 0], P[1, 1], P[1, 2]) + dot3(a0, a1, a2, N[1, 0], N[1, 1], N[1, 2])
+    hi2 = dot3(b0, b1, b2, P[2, 0], P[2, 1], P[2, 2]) + dot3(a0, a1, a2, N[2, 0], N[2, 1], N[2, 2])
     return lo0, lo1, lo2, hi0, hi1, hi2
 
 
@@ -308,10 +310,10 @@ def _pair(m, axp, axn, tab, off, per, i, j, vec, lo, hi, tlo, thi):
     out_lo, out_hi = np.inf, -np.inf
     for s in range(count):
         v = _lin3(m, j, _M_C, lo[s, 0], lo[s, 1], lo[s, 2], hi[s, 0], hi[s, 1], hi[s, 2])
-        t_lo = (v[0] * axp[j, 0] + v[1] * axp[j, 1] + v[2] * axp[j, 2]) + \
-            (v[3] * axn[j, 0] + v[4] * axn[j, 1] + v[5] * axn[j, 2])
-        t_hi = (v[3] * axp[j, 0] + v[4] * axp[j, 1] + v[5] * axp[j, 2]) + \
-            (v[0] * axn[j, 0] + v[1] * axn[j, 1] + v[2] * axn[j, 2])
+        t_lo = dot3(v[0], v[1], v[2], axp[j, 0], axp[j, 1], axp[j, 2]) + \
+            dot3(v[3], v[4], v[5], axn[j, 0], axn[j, 1], axn[j, 2])
+        t_hi = dot3(v[3], v[4], v[5], axp[j, 0], axp[j, 1], axp[j, 2]) + \
+            dot3(v[0], v[1], v[2], axn[j, 0], axn[j, 1], axn[j, 2])
         out_lo = min(out_lo, t_lo)
         out_hi = max(out_hi, t_hi)
     return out_lo, out_hi
