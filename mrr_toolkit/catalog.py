@@ -444,44 +444,56 @@ def _parse_sensor(f: Fields) -> SensorSpec:
 
 
 # -------------------------------------------------------------------------------- rotations
+# Pinocchio's own (``pinocchio.rpy`` and ``exp3``, Eigen underneath): the toolkit's models are
+# Pinocchio's, and the import costs a tenth of scipy.spatial.transform's on the build path.
+
+#: Below this |cos pitch| a rotation is taken as gimbal-locked by :func:`matrix_to_rpy` (the noise
+#: of a product of rotations is ~1e-16; dropping roll there moves the rotation by < 4e-14).
+GIMBAL_LOCK_COS = 1e-14
+
 def rpy_to_matrix(rpy) -> np.ndarray:
     """URDF roll-pitch-yaw [rad] to a rotation matrix (3, 3): Rz(y) Ry(p) Rx(r)."""
-    r, p, y = rpy
-    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), \
-        math.sin(y)
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
+    import pinocchio as pin  # noqa: PLC0415
+
+    r, p, y = (float(a) for a in rpy)
+    return np.array(pin.rpy.rpyToMatrix(r, p, y))
 
 
 def matrix_to_rpy(R: np.ndarray) -> Vec3:
-    """Inverse of :func:`rpy_to_matrix` (pitch in [-pi/2, pi/2])."""
-    sp = -R[2, 0]
-    if abs(sp) < 1 - 1e-12:
-        p = math.asin(sp)
-        r = math.atan2(R[2, 1], R[2, 2])
-        y = math.atan2(R[1, 0], R[0, 0])
-    else:  # gimbal lock: put all of the rotation into yaw
-        p = math.copysign(math.pi / 2, sp)
-        r = 0.0
-        y = math.atan2(-R[0, 1], R[1, 1])
-    return (r, p, y)
+    """Inverse of :func:`rpy_to_matrix`: roll and yaw in [-pi, pi], pitch in [-pi/2, pi/2] [rad].
+
+    At pitch +-pi/2 (gimbal lock: |cos pitch| below :data:`GIMBAL_LOCK_COS`, rounding noise) only
+    yaw -+ roll is defined, and Pinocchio splits it by the noise of the matrix; there the whole of
+    it is put into yaw (roll 0), so that a URDF or a report reads ``0 1.5707963267949 y``.
+    """
+    import pinocchio as pin  # noqa: PLC0415
+
+    R = np.asarray(R, dtype=float)
+    if math.hypot(R[2, 1], R[2, 2]) < GIMBAL_LOCK_COS:
+        return (0.0, math.copysign(math.pi / 2, -R[2, 0]), math.atan2(-R[0, 1], R[1, 1]))
+    r, p, y = pin.rpy.matrixToRpy(R)
+    return (float(r), float(p), float(y))
 
 
 def axis_angle_to_matrix(axis: np.ndarray, angle: float) -> np.ndarray:
-    """Rodrigues' formula: rotation by ``angle`` [rad] about unit ``axis``."""
-    k = axis / np.linalg.norm(axis)
-    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * (K @ K)
+    """The rotation by ``angle`` [rad] about ``axis`` (any length but zero), Pinocchio's ``exp3``."""
+    import pinocchio as pin  # noqa: PLC0415
+
+    k = np.asarray(axis, dtype=float)
+    return np.array(pin.exp3(k * (float(angle) / np.linalg.norm(k))))
 
 
 def rotation_z_to(axis: np.ndarray) -> np.ndarray:
-    """A rotation whose third column is the unit vector ``axis`` (the shortest such rotation)."""
-    z = np.array([0.0, 0.0, 1.0])
-    a = axis / np.linalg.norm(axis)
-    c = float(z @ a)
-    k = np.cross(z, a)
+    """The shortest rotation taking the z axis onto the direction of ``axis`` (its third column).
+
+    The turn is about z x axis by atan2(|z x axis|, z . axis), accurate for tilts down to 1e-300
+    rad from +z or -z (Eigen's ``FromTwoVectors`` loses them within 1e-6 rad of -z); exactly -z is
+    the half turn about x.
+    """
+    a = np.asarray(axis, dtype=float)
+    a = a / np.linalg.norm(a)
+    k = np.array([-a[1], a[0], 0.0])  # z x a
     s = float(np.linalg.norm(k))
     if s == 0.0:  # along z exactly; a tolerance here would drop tilts below ~1e-8 rad
-        return np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
-    return axis_angle_to_matrix(k, math.atan2(s, c))
+        return np.eye(3) if a[2] > 0 else np.diag([1.0, -1.0, -1.0])
+    return axis_angle_to_matrix(k, math.atan2(s, float(a[2])))

@@ -118,13 +118,33 @@ def test_a_rotated_tensor_is_checked_by_its_principal_moments():
 
 
 # ------------------------------------------------------------------------------- rotations
+# The toolkit's rotations are Pinocchio's; the oracles are the elementary rotations written out
+# here and SciPy's independent implementation (scipy.spatial.transform).
+def _Rx(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[1.0, 0, 0], [0, c, -s], [0, s, c]])
+
+
+def _Ry(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, 0, s], [0, 1.0, 0], [-s, 0, c]])
+
+
+def _Rz(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
+
+
 def test_rpy_matches_the_urdf_convention():
     """URDF rpy = fixed-axis roll about x, then pitch about y, then yaw about z."""
-    r, p, y = 0.3, -0.4, 1.2
-    Rx = axis_angle_to_matrix(np.array([1.0, 0, 0]), r)
-    Ry = axis_angle_to_matrix(np.array([0, 1.0, 0]), p)
-    Rz = axis_angle_to_matrix(np.array([0, 0, 1.0]), y)
-    np.testing.assert_allclose(rpy_to_matrix((r, p, y)), Rz @ Ry @ Rx, atol=1e-15)
+    from scipy.spatial.transform import Rotation
+
+    rng = np.random.default_rng(5)
+    for r, p, y in [(0.3, -0.4, 1.2), *rng.uniform(-math.pi, math.pi, (50, 3))]:
+        R = rpy_to_matrix((r, p, y))
+        np.testing.assert_allclose(R, _Rz(y) @ _Ry(p) @ _Rx(r), atol=2e-15)
+        np.testing.assert_allclose(R, Rotation.from_euler("xyz", [r, p, y]).as_matrix(),
+                                   atol=2e-15)
 
 
 def test_rpy_round_trip():
@@ -135,20 +155,73 @@ def test_rpy_round_trip():
         R = rpy_to_matrix(rpy)
         np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-14)
         assert np.linalg.det(R) == pytest.approx(1.0)
-        np.testing.assert_allclose(rpy_to_matrix(matrix_to_rpy(R)), R, atol=1e-12)
+        np.testing.assert_allclose(matrix_to_rpy(R), rpy, atol=1e-14)
     for pitch in (math.pi / 2, -math.pi / 2):  # gimbal lock still round-trips the matrix
         R = rpy_to_matrix((0.3, pitch, -0.8))
         np.testing.assert_allclose(rpy_to_matrix(matrix_to_rpy(R)), R, atol=1e-12)
 
 
+@pytest.mark.parametrize("pitch", [math.pi / 2, -math.pi / 2])
+def test_gimbal_lock_puts_the_whole_turn_into_yaw(pitch):
+    """At pitch +-pi/2 only yaw -+ roll is defined: roll 0, yaw that combination, whatever
+    rounding noise the matrix carries (a product of rotations by multiples of pi/2)."""
+    for roll, yaw in [(0.3, -0.8), (0.0, 0.0), (math.pi / 2, 0.0), (-1.0, 2.5)]:
+        r, p, y = matrix_to_rpy(_Rz(yaw) @ _Ry(pitch) @ _Rx(roll))
+        assert (r, p) == (0.0, pitch)
+        combined = yaw - roll if pitch > 0 else yaw + roll
+        assert math.remainder(y - combined, 2 * math.pi) == pytest.approx(0.0, abs=1e-14)
+    remounted = rpy_to_matrix((0.0, math.pi / 2, 0.0)) @ rpy_to_matrix((math.pi / 2, 0.0, 0.0))
+    assert matrix_to_rpy(remounted) == pytest.approx((0.0, math.pi / 2, -math.pi / 2), abs=1e-15)
+
+
+@pytest.mark.parametrize("tilt", [1e-11, 1e-9, 1e-7, 1e-6, 1e-4])
+def test_near_gimbal_lock_keeps_the_pitch_and_the_rotation(tilt):
+    """Pitch a hair short of pi/2 is not rounded to it: the round trip holds to rounding."""
+    for pitch in (math.pi / 2 - tilt, -math.pi / 2 + tilt):
+        R = _Rz(-0.8) @ _Ry(pitch) @ _Rx(0.3)
+        r, p, y = matrix_to_rpy(R)
+        assert p == pytest.approx(pitch, abs=1e-15)
+        np.testing.assert_allclose(rpy_to_matrix((r, p, y)), R, atol=1e-14)
+
+
+def test_axis_angle_is_the_rotation_vector():
+    from scipy.spatial.transform import Rotation
+
+    rng = np.random.default_rng(8)
+    for axis, angle in [((1.0, 0, 0), 0.4), ((0, 0, 2.0), -1.1), *(
+            (rng.normal(size=3), rng.uniform(-4, 4)) for _ in range(50))]:
+        k = np.asarray(axis, float)
+        R = axis_angle_to_matrix(k, angle)
+        oracle = Rotation.from_rotvec(k / np.linalg.norm(k) * angle).as_matrix()
+        np.testing.assert_allclose(R, oracle, atol=2e-15)
+    np.testing.assert_allclose(axis_angle_to_matrix(np.array([0, 1.0, 0]), 0.7), _Ry(0.7),
+                               atol=1e-15)
+
+
 @pytest.mark.parametrize("axis", [(0, 0, 1), (0, 0, -1), (1, 0, 0), (0.3, -0.2, 0.9),
-                                  (1e-9, 0, -1)])
+                                  (1e-9, 0, -1), (1e-300, 0, 1), (0, 2e-8, -1)])
 def test_rotation_z_to_maps_z_onto_the_axis(axis):
     a = np.array(axis, dtype=float)
     R = rotation_z_to(a)
-    np.testing.assert_allclose(R[:, 2], a / np.linalg.norm(a), atol=1e-12)
-    np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-12)
+    u = a / np.linalg.norm(a)
+    np.testing.assert_allclose(R[:, 2], u, atol=1e-15)
+    np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-15)
     assert np.linalg.det(R) == pytest.approx(1.0)
+    # the shortest such rotation: it turns by the angle between z and the axis, about z x axis
+    angle = math.atan2(math.hypot(u[0], u[1]), u[2])
+    assert math.acos(np.clip((np.trace(R) - 1) / 2, -1, 1)) == pytest.approx(angle, abs=1e-7)
+    k = np.cross([0.0, 0.0, 1.0], u)
+    if np.linalg.norm(k) > 0:
+        np.testing.assert_allclose(R @ k, k, atol=1e-15 * max(1.0, np.linalg.norm(k)))
+
+
+def test_rotation_z_to_is_scipys_shortest_alignment():
+    from scipy.spatial.transform import Rotation
+
+    rng = np.random.default_rng(9)
+    for a in rng.normal(size=(50, 3)):
+        oracle, _ = Rotation.align_vectors([a], [[0.0, 0.0, 1.0]])
+        np.testing.assert_allclose(rotation_z_to(a), oracle.as_matrix(), atol=1e-14)
 
 
 def test_rotor_misalignment_tilts_the_axis_by_that_angle(catalog):
