@@ -12,8 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .coupling import chain_constants, pair_indices, sampled_ranges, triple_indices
-from .intervals import certified_ranges_many
+from .coupling import (chain_constants, coupling_terms, pair_indices, sampled_ranges,
+                       triple_indices)
+from .intervals import certified_ranges_loop, certified_ranges_many
 from .model import RobotModel
 
 
@@ -44,12 +45,36 @@ def property1(robot: RobotModel, samples: int = 20000, seed: int = 0, budget: in
     lo, hi = robot.lower, robot.upper
     actual, nominal, error = certified_ranges_many(chain, lo, hi, ("actual", "nominal", "error"),
                                                    budget)
-    # One stream per joint, so that adding a module on top leaves the samples below unchanged.
-    q = np.column_stack([np.random.default_rng((seed, j)).uniform(lo[j], hi[j], samples)
-                         for j in range(robot.n)])
+    q = _samples(robot, samples, seed)
     if samples > 0:
         sampled = sampled_ranges(chain, q)
     else:
         sampled = (np.zeros((0, 2)), np.zeros((0, 2)))
     return Property1(pair_indices(robot.n), triple_indices(robot.n), actual, nominal, error,
                      sampled)
+
+
+def _samples(robot: RobotModel, samples: int, seed: int) -> np.ndarray:
+    """(samples, n) configurations [rad] uniform in the joint-limit box; one stream per joint,
+    so that adding a module on top leaves the samples below unchanged."""
+    lo, hi = robot.lower, robot.upper
+    return np.column_stack([np.random.default_rng((seed, j)).uniform(lo[j], hi[j], samples)
+                            for j in range(robot.n)])
+
+
+def property1_loop(robot: RobotModel, samples: int = 20000, seed: int = 0, budget: int = 4096):
+    """The reference of :func:`property1`: one enclosure per term and rotor vector, one walk per
+    sub-box (:func:`mrr_toolkit.intervals.certified_ranges_loop`), and the sampled ranges from
+    the full (samples, terms) arrays of :func:`mrr_toolkit.coupling.coupling_terms`. What the
+    compiled path is checked and timed against (``analysis/bench_bounds.py scaling``)."""
+    chain = chain_constants(robot)
+    lo, hi = robot.lower, robot.upper
+    actual, nominal, error = (certified_ranges_loop(chain, lo, hi, rotor, budget)
+                              for rotor in ("actual", "nominal", "error"))
+    terms = coupling_terms(chain, _samples(robot, samples, seed))
+    dot_s = np.c_[terms.dot.min(axis=0), terms.dot.max(axis=0)] if terms.dot.size else \
+        np.zeros((0, 2))
+    tri_s = np.c_[terms.triple.min(axis=0), terms.triple.max(axis=0)] if terms.triple.size else \
+        np.zeros((0, 2))
+    return Property1(pair_indices(robot.n), triple_indices(robot.n), actual, nominal, error,
+                     (dot_s, tri_s))

@@ -9,11 +9,18 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from mrr_toolkit.assemble import robot_model_fast
+from mrr_toolkit.bounds import derive_bounds
+from mrr_toolkit.catalog import load_catalog
 from mrr_toolkit.commands import load_robot
+from mrr_toolkit.config import parse_config
 from mrr_toolkit.coupling import (chain_constants, coupling_from_dynamics, coupling_loop,
-                                  coupling_terms)
+                                  coupling_terms, sampled_ranges)
 from mrr_toolkit.intervals import certified_ranges, cos_interval, sin_interval
 from mrr_toolkit.model import RobotModel
+from mrr_toolkit.property1 import property1, property1_loop
+
+from conftest import robot_data
 
 
 @pytest.fixture(scope="module")
@@ -116,3 +123,63 @@ def test_certified_ranges_on_a_small_box_are_sound_and_tight(arm):
         assert np.all(got.min(axis=0) >= box[:, 0] - 1e-12)
         assert np.all(got.max(axis=0) <= box[:, 1] + 1e-12)
         assert np.max((box[:, 1] - box[:, 0]) - np.ptp(got, axis=0)) < 0.05
+
+
+# ------------------------------------------------------------- the compiled paths of Property 1
+def _chain_arm(n: int) -> RobotModel:
+    """An n-joint arm repeating spatial_arm6's joint modules and mountings (ids renumbered)."""
+    data = robot_data("spatial_arm6")
+    joints = data["modules"][1:7]
+    data["modules"] = ([data["modules"][0]]
+                       + [{**joints[k % 6], "id": f"j{k + 1}"} for k in range(n)]
+                       + [data["modules"][-1]])
+    data["name"] = f"chain{n}"
+    return robot_model_fast(parse_config(data, f"chain{n}.yaml", load_catalog()))
+
+
+@pytest.mark.parametrize("rotor", ["actual", "nominal"])
+def test_sampled_ranges_are_the_extremes_of_the_batched_terms(arm, rotor):
+    chain = chain_constants(arm)
+    q = np.random.default_rng(8).uniform(arm.lower, arm.upper, (3000, arm.n))
+    dots, triples = sampled_ranges(chain, q, rotor)
+    terms = coupling_terms(chain, q, rotor)
+    np.testing.assert_allclose(dots, np.c_[terms.dot.min(0), terms.dot.max(0)], rtol=0,
+                               atol=1e-15)
+    np.testing.assert_allclose(triples, np.c_[terms.triple.min(0), terms.triple.max(0)],
+                               rtol=0, atol=1e-15)
+
+
+def test_sampled_ranges_of_one_configuration_are_its_terms(paper):
+    q = np.array([[0.3, -1.2, 2.0]])
+    dots, triples = sampled_ranges(chain_constants(paper), q)
+    terms = coupling_terms(paper, q)
+    np.testing.assert_array_equal(dots, np.c_[terms.dot[0], terms.dot[0]])
+    np.testing.assert_array_equal(triples, np.c_[terms.triple[0], terms.triple[0]])
+    with pytest.raises(ValueError, match="shape"):
+        sampled_ranges(chain_constants(paper), np.zeros((4, 2)))
+
+
+@pytest.mark.parametrize("make", [lambda: RobotModel.from_config(load_robot("paper_planar3")),
+                                  lambda: RobotModel.from_config(load_robot("spatial_arm7")),
+                                  lambda: _chain_arm(9)], ids=["paper", "arm7", "chain9"])
+def test_property1_is_the_reference_property1(make):
+    """Compiled enclosures and sampled ranges against today's algorithm (one enclosure per term,
+    one walk per sub-box, the full sample arrays): equal to rounding (bitwise here)."""
+    robot = make()
+    fast, ref = property1(robot, samples=4000), property1_loop(robot, samples=4000)
+    assert (fast.pairs, fast.triples) == (ref.pairs, ref.triples)
+    for name in ("actual", "nominal", "error", "sampled"):
+        for got, want in zip(getattr(fast, name), getattr(ref, name)):
+            np.testing.assert_allclose(got, want, rtol=0, atol=1e-13)
+    # the certified ranges contain the sampled ones
+    for k in range(2):
+        assert np.all(fast.actual[k][:, 0] <= fast.sampled[k][:, 0] + 1e-12)
+        assert np.all(fast.actual[k][:, 1] >= fast.sampled[k][:, 1] - 1e-12)
+
+
+def test_bounds_from_the_compiled_property1_are_the_reference_bounds(arm):
+    """What the bounds are made of is unchanged: the screening bounds from either Property 1."""
+    fast = derive_bounds(arm, preset="auto", target_error=1e-3, p1=property1(arm))
+    ref = derive_bounds(arm, preset="auto", target_error=1e-3, p1=property1_loop(arm))
+    # The catalog's axes are axis-aligned: the same arithmetic gives the same numbers.
+    assert fast.as_dict() == ref.as_dict()
