@@ -92,6 +92,31 @@ def test_arrows_start_at_the_joints_and_rotors_of_the_pinocchio_model(robots):
         np.testing.assert_allclose(arrows.joint_axis[i], axis_world, atol=1e-12)
 
 
+@pytest.mark.parametrize("name", ["paper_planar3", "spatial_arm6", "spatial_arm7"])
+def test_arrows_agree_with_an_independent_urdf_reader(name):
+    """yourdfpy parses the URDF text and does its own forward kinematics: the arrows drawn from
+    Pinocchio's frames start at its joint and rotor frames and point along their axes."""
+    yourdfpy = pytest.importorskip("yourdfpy")
+    from mrr_toolkit.model import RobotModel
+
+    robot = RobotModel.from_config(load_robot(name))
+    urdf = yourdfpy.URDF.load(io.BytesIO(robot.urdf.encode("utf-8")), load_meshes=False)
+    assert list(urdf.actuated_joint_names) == list(robot.joint_names)
+    rng = np.random.default_rng(12)
+    for q in rng.uniform(-2.5, 2.5, size=(4, robot.n)):
+        urdf.update_cfg(q)
+        arrows = view.axis_arrows(robot, q, exaggeration=1.0)
+        for i, j in enumerate(robot.joint_names):
+            for joint, origin, axis in ((j, arrows.joint_origin, arrows.joint_axis),
+                                        (f"{j}_rotor_joint", arrows.rotor_origin,
+                                         arrows.rotor_axis)):
+                T = urdf.get_transform(urdf.joint_map[joint].child, "world")
+                np.testing.assert_allclose(origin[i], T[:3, 3], atol=1e-12)
+                u = np.asarray(urdf.joint_map[joint].axis, float)
+                np.testing.assert_allclose(axis[i], T[:3, :3] @ (u / np.linalg.norm(u)),
+                                           atol=1e-12)
+
+
 def test_misaligned_rotor_of_spatial_arm6_j4_is_one_degree_off_before_exaggeration(robots):
     robot = robots["spatial_arm6"]
     j4 = robot.joint_names.index("j4")
