@@ -223,22 +223,24 @@ def _cell_tables(lo, hi, n: int, budget: int):
     Returns (per_of_d (n+1,), offset (n+1, n), table (6, cells)): the cells of joint l in a
     term over d joints are ``table[:, offset[d, l] : offset[d, l] + per_of_d[d]]``, rows cos lo,
     cos hi, sin lo, sin hi, and sin lo, sin hi of -q (for the walk up a chain of transposes).
+    The cell edges are those of :func:`_grid` (``linspace`` of each joint's range).
     """
     per_of_d = np.array([splits_per_joint(d, budget) for d in range(n + 1)], dtype=np.int64)
     offset = np.zeros((n + 1, n), dtype=np.int64)
-    columns, start, seen = [], 0, {}
+    blo, bhi, start, seen = [], [], 0, {}
     for d in range(n + 1):
         per = int(per_of_d[d])
         if per not in seen:
             seen[per] = start
             for l in range(n):
                 edges = np.linspace(lo[l], hi[l], per + 1)
-                blo, bhi = edges[:-1], edges[1:]
-                columns.append(np.vstack([*cos_interval(blo, bhi), *sin_interval(blo, bhi),
-                                          *sin_interval(-bhi, -blo)]))
+                blo.append(edges[:-1])
+                bhi.append(edges[1:])
             start += n * per
         offset[d] = seen[per] + np.arange(n) * per
-    return per_of_d, offset, np.hstack(columns)
+    blo, bhi = np.concatenate(blo), np.concatenate(bhi)
+    return per_of_d, offset, np.vstack([*cos_interval(blo, bhi), *sin_interval(blo, bhi),
+                                        *sin_interval(-bhi, -blo)])
 
 
 @njit(cache=True)
