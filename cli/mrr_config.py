@@ -158,6 +158,25 @@ def build_parser() -> argparse.ArgumentParser:
                    help="add the tracking error against sensor ripple, nonlinearity and delay")
     p.add_argument("--duration", type=float, default=None, metavar="S",
                    help="simulated time [s] (default: the configuration's scenario)")
+    from mrr_toolkit.cli_args import add_scheduler_argument
+
+    add_scheduler_argument(p)
+    _add_limits(p, steps=True)
+
+    p = sub.add_parser("explore", help="explore a design space: which arm to build",
+                       description="Assemble every candidate of a design space (enumerated, or "
+                                   "sampled when large), screen it with the bounds and auto "
+                                   "gains for the task's target, check sensor load, motor "
+                                   "torques, mass and reach, keep the Pareto front of accuracy "
+                                   "margin, mass, sensor margin and module count, certify the "
+                                   "front's best and verify the best K in closed loop. Writes "
+                                   "DIR/candidates.csv and DIR/explore.html. Exit 0 when the "
+                                   "best K verified, 1 when one failed, 2 bad input, 130 "
+                                   "interrupted (a re-run resumes).",
+                       epilog=EXIT_CODES_HELP)
+    from mrr_toolkit.cli_args import add_explore_arguments
+
+    add_explore_arguments(p)
     _add_limits(p, steps=True)
 
     p = sub.add_parser("view", help="show the robot, its joint and rotor axes in Meshcat",
@@ -249,12 +268,19 @@ def _cmd_report(args) -> int:
     check_draws(args.samples)
     overrides = {} if args.duration is None else {"duration": args.duration}
     verdict = report_command(args.config, args.catalog, args.output, args.samples,
-                             args.sensor_sweep, overrides, quiet=args.quiet)
+                             args.sensor_sweep, overrides, quiet=args.quiet,
+                             scheduler=args.scheduler)
     if not args.quiet:
         sys.stdout.write(format_verdict(verdict))
         html = os.path.join(args.output, "report.html")
         sys.stdout.write(f"report: {html} (and report.md, report.json beside it)\n")
     return _EXIT_OF_STATUS.get(verdict_status(verdict), EXIT_FAILED)
+
+
+def _cmd_explore(args) -> int:
+    from mrr_toolkit.explore_command import explore_command
+
+    return explore_command(args)
 
 
 def _cmd_export(args) -> int:
@@ -271,7 +297,7 @@ def _cmd_view(args) -> int:
 
 _COMMANDS = {"build": _cmd_build, "modules": _cmd_modules, "robots": _cmd_robots,
              "bounds": _cmd_bounds, "verify": _cmd_verify, "report": _cmd_report,
-             "view": _cmd_view, "export": _cmd_export}
+             "view": _cmd_view, "export": _cmd_export, "explore": _cmd_explore}
 
 
 def _limits_of(args) -> dict:

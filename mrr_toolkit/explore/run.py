@@ -1,0 +1,193 @@
+"""An exploration from start to end: screen every candidate, keep the front, certify, verify.
+
+1. The structures to evaluate (:mod:`.space`) go to the executor in a bounded stream (at most
+   twice the workers in flight); each finished structure's rows are appended to the journal
+   (:mod:`.journal`) at once, so memory holds the results only, and a killed run resumes.
+2. The feasible rows give the Pareto front (:mod:`.pareto`), ranked best first.
+3. The first ``verify.certify`` members of the front get the certificate of the sampled loop
+   (the envelope, :func:`mrr_toolkit.verify.scenario_bounds`); the first ``verify.best``
+   certified ones (then, if fewer are certified, the next uncertified ones of the front) are
+   verified in closed loop with ``verify.samples`` drawn frictions
+   (:func:`mrr_toolkit.verify.verify`), in parallel on the same executor.
+
+Every number depends on the candidates alone (seeds come from the spec's seed and the
+candidate's number), never on the number of workers or the order in which they finish: the
+table is sorted by candidate number before it is written.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+from ..catalog import Kind
+from ..errors import InfeasibleError, MRRError
+from .evaluate import CandidateResult, evaluate_structure
+from .journal import Journal, read_journal
+from .pareto import pareto_front, ranked
+from .space import method_of, space_size, structures
+from .spec import ExploreSpec
+
+
+@dataclass(frozen=True)
+class Checked:
+    """A front member after certification and (for the best) verification.
+
+    ``certified_bound`` [rad]: the largest certified envelope of its joints (nan without a
+    certificate); ``verdict``: ``pass``, ``fail``, ``not-certified`` or "" (not verified);
+    ``verify``: the verdict's JSON; ``tables``: the bounds and verdict tables as printed by
+    ``mrr-config bounds`` / ``verify``; ``figures``: PNG bytes by name.
+    """
+
+    number: int
+    certified: bool
+    certified_bound: float
+    reason: str
+    verdict: str = ""
+    verify: dict | None = None
+    tables: str = ""
+    figures: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class ExploreResult:
+    """Everything the exploration found (see :func:`explore`)."""
+
+    spec: ExploreSpec
+    method: str
+    why: str
+    space: int
+    rows: tuple[CandidateResult, ...]
+    front: tuple[int, ...]  # candidate numbers, best first
+    checked: tuple[Checked, ...]
+    evaluated: int  # candidates evaluated by this run (the others came from the journal)
+    resumed: int
+    wall_time_s: float
+    screening_s: float
+    executor: str
+    workers: int
+
+    @property
+    def best(self) -> tuple[Checked, ...]:
+        return tuple(c for c in self.checked if c.verdict)
+
+
+def _candidate(spec: ExploreSpec, row: CandidateResult):
+    """The scenario of a candidate from its configuration text (which holds its seed)."""
+    import yaml  # noqa: PLC0415
+
+    from ..config import parse_config  # noqa: PLC0415
+    from ..scenario import parse_scenario  # noqa: PLC0415
+    from .evaluate import _catalog  # noqa: PLC0415
+
+    data = yaml.safe_load(row.config)
+    cfg = parse_config(data, f"{spec.name}:{row.id}", _catalog(spec))
+    return parse_scenario(cfg)
+
+
+def certify_task(args) -> Checked:
+    """The certificate of one candidate (the envelope of the sampled loop for the task)."""
+    from ..model import RobotModel  # noqa: PLC0415
+    from ..verify import scenario_bounds  # noqa: PLC0415
+
+    spec, row = args
+    s = _candidate(spec, row)
+    robot = RobotModel.from_config(s.config)
+    try:
+        b = scenario_bounds(s, robot)
+    except InfeasibleError as exc:
+        return Checked(row.number, False, math.nan, str(exc))
+    if not b.certified:
+        reasons = b.certificate.reasons if b.certificate is not None else ()
+        return Checked(row.number, False, math.nan, "; ".join(reasons) or "no certificate")
+    return Checked(row.number, True, max(j.predicted_bound for j in b.joints), "")
+
+
+def _png(fig) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=80)
+    return buf.getvalue()
+
+
+def verify_task(args) -> Checked:
+    """One certified candidate verified in closed loop with the spec's drawn frictions (in this
+    worker), with its bounds and verdict tables and the envelope figure."""
+    from ..tables import format_bounds_table, format_verdict  # noqa: PLC0415
+    from ..verify import verify  # noqa: PLC0415
+
+    spec, row, checked = args
+    s = _candidate(spec, row)
+    verdict, setup, _ = verify(s, samples=spec.verify.samples, workers=1)
+    figures = {}
+    try:
+        figures["verify"] = _png(verdict.plot())
+    except (ValueError, MRRError):
+        pass
+    tables = format_bounds_table(setup.bounds) + "\n" + format_verdict(verdict)
+    return replace(checked, verdict=verdict.status, verify=verdict.as_dict(), tables=tables,
+                   figures=figures)
+
+
+def explore(spec: ExploreSpec, folder: Path, executor, fresh: bool = False,
+            progress: Callable[[int, int], None] | None = None,
+            note: Callable[[str], None] | None = None) -> ExploreResult:
+    """Run the exploration of ``spec`` on ``executor`` with its journal in ``folder`` (which
+    must exist); ``progress(done, total)`` counts candidates; ``note(text)`` receives one-line
+    messages (the method and why, what was resumed)."""
+    start = time.perf_counter()
+    catalog = spec.catalog()
+    joint_types = frozenset(n for n in catalog.names()
+                            if catalog.raw(n).get("kind") == Kind.JOINT.value)
+    method, why = method_of(spec)
+    plan = list(structures(spec, joint_types))
+    total = sum(len(s.candidates) for s in plan)
+    done = {} if fresh else read_journal(folder, spec.digest)
+    wanted = {n for s in plan for n in s.candidates}
+    done = {n: r for n, r in done.items() if n in wanted}
+    if note is not None:
+        note(f"{method}: {why}; {total} candidates")
+        if done:
+            note(f"resuming: {len(done)} finished candidates in {folder} are not evaluated again")
+    journal = Journal(folder, spec.digest, done)
+    results = dict(done)
+    evaluated = 0
+    todo = [s for s in plan if any(n not in done for n in s.candidates)]
+    skip_of = {s.number: frozenset(n for n in s.candidates if n in done) for s in todo}
+    if progress is not None:
+        progress(len(results), total)
+    try:
+        tasks = ((spec, s, skip_of[s.number]) for s in todo)
+        for _, rows in executor.completed(evaluate_structure, tasks):
+            journal.add(rows)
+            for r in rows:
+                results[r.number] = r
+            evaluated += len(rows)
+            if progress is not None:
+                progress(len(results), total)
+    finally:
+        journal.close()
+    screening = time.perf_counter() - start
+    rows = tuple(results[n] for n in sorted(results))
+    feasible = [r for r in rows if r.feasible]
+    front_rows = ranked([feasible[i] for i in pareto_front(feasible)])
+    by_number = {r.number: r for r in rows}
+    checked = []
+    to_certify = front_rows[:spec.verify.certify]
+    if to_certify and spec.verify.best > 0:
+        certs = list(executor.map(certify_task, ((spec, r) for r in to_certify)))
+        # The best K: the certified ones first; when fewer are certified, the next ones of the
+        # ranked front are verified too (their verdict then says that no certificate covers
+        # them: the closed loop is checked against the screening bound alone).
+        chosen = ([c for c in certs if c.certified]
+                  + [c for c in certs if not c.certified])[:spec.verify.best]
+        verified = {c.number: c for c in executor.map(
+            verify_task, ((spec, by_number[c.number], c) for c in chosen))}
+        checked = [verified.get(c.number, c) for c in certs]
+    return ExploreResult(spec, method, why, space_size(spec), rows,
+                         tuple(r.number for r in front_rows), tuple(checked), evaluated,
+                         len(done), time.perf_counter() - start, screening, executor.kind,
+                         executor.workers)

@@ -1,0 +1,72 @@
+"""``mrr-config explore``: the spec, the output folder, the executor, the progress bar."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from .errors import OutputFileError
+
+#: The bar of ``explore`` counts candidates.
+CANDIDATES_FORMAT = ("{desc}: {percentage:3.0f}%|{bar}| {n:.0f}/{total:.0f} candidates "
+                     "[{elapsed}<{remaining}]")
+
+
+def explore_command(args) -> int:
+    """Run ``mrr-config explore`` for the CLI; returns the exit code (0: the best verified, 1:
+    one of them failed its verification)."""
+    from .executor import open_executor  # noqa: PLC0415
+    from .explore.page import output_files, owned_files  # noqa: PLC0415
+    from .explore.run import explore  # noqa: PLC0415
+    from .explore.spec import load_spec  # noqa: PLC0415
+    from .files import Outputs  # noqa: PLC0415
+    from .progress import Bar  # noqa: PLC0415
+
+    quiet = getattr(args, "quiet", False)
+    spec = load_spec(args.spec)
+    folder = Path(args.output)
+    if folder.exists() and not folder.is_dir():
+        raise OutputFileError(folder, "-o: is a file: give a folder for the exploration")
+    if not folder.parent.exists() and str(folder.parent) not in ("", "."):
+        raise OutputFileError(folder, f"-o: folder {folder.parent} does not exist")
+    with Outputs([args.spec, spec.catalog_path]) as outputs:
+        slot = outputs.folder("-o", str(folder), "exploration", owned_files(spec.verify.best))
+        folder.mkdir(exist_ok=True)
+        executor = open_executor(args.scheduler, args.workers)
+        bar = None if quiet or not sys.stderr.isatty() else Bar("explore", 1.0,
+                                                                  CANDIDATES_FORMAT)
+
+        def note(text: str) -> None:
+            if not quiet:
+                print(f"mrr-config explore: {text}", file=sys.stderr)
+
+        try:
+            result = explore(spec, folder, executor, fresh=args.fresh,
+                             progress=None if bar is None else bar.update_to, note=note)
+        finally:
+            if bar is not None:
+                bar.close()
+            executor.close()
+        outputs.put(slot, output_files(result))
+        outputs.commit()
+    if not quiet:
+        sys.stdout.write(summary_text(result, folder))
+    return 1 if any(c.verdict == "fail" for c in result.checked) else 0
+
+
+def summary_text(result, folder: Path) -> str:
+    """The lines ``explore`` prints: counts, speed, the front's best and their verdicts."""
+    by_number = {r.number: r for r in result.rows}
+    feasible = sum(1 for r in result.rows if r.feasible)
+    rate = result.evaluated / result.screening_s if result.screening_s > 0 else 0.0
+    lines = [f"{result.spec.name}: {len(result.rows)} candidates ({result.method}), "
+             f"{feasible} feasible, {len(result.front)} on the Pareto front; "
+             f"{result.evaluated} evaluated in {result.screening_s:.1f} s ({rate:.1f} "
+             f"candidates/s on {result.workers} workers), {result.resumed} from the journal"]
+    for k, c in enumerate(x for x in result.checked if x.verdict):
+        r = by_number[c.number]
+        lines.append(f"  best {k + 1}: {r.id} {r.types} gears {r.overrides} mass {r.mass:.2f} "
+                     f"kg, accuracy margin {r.accuracy_margin:.2f}, certified bound "
+                     f"{c.certified_bound:.3g} rad: {c.verdict}")
+    lines.append(f"explore: {folder / 'explore.html'} (and candidates.csv, explore.json)")
+    return "\n".join(lines) + "\n"
