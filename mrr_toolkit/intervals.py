@@ -13,7 +13,8 @@ Two implementations of the same enclosures:
   term is a tensor product, and the chain of rotations is walked one joint at a time, so that an
   intermediate enclosure that depends on joints l..i-1 only is computed once per cell of those
   joints and shared by every sub-box that continues it (a tree over the grid, not one walk per
-  sub-box). The cosine and sine ranges of each joint's cells are computed once per box and split
+  sub-box). The pair (i, k) and the triples (i, k, j) have the same grid (joints k+1..i-1): the
+  walk down from rotor i that serves the triples ends where the pair's walk ends. The cosine and sine ranges of each joint's cells are computed once per box and split
   count and shared by all terms; the triples of one (i, k) share one grid, so the walk down from
   rotor i and the walk up from axis k serve every j between them, and the walk up serves the
   three rotor vectors (actual, nominal, error); a rotor vector equal to another, or zero, is not
@@ -302,13 +303,9 @@ def _walk_down(m, tab, off, per, l, count, cos_row, lo, hi, tlo, thi):
 
 
 @njit(cache=True)
-def _pair(m, axp, axn, tab, off, per, i, j, vec, lo, hi, tlo, thi):
-    """[lo, hi] of z_j^T R v over the grid of joints j+1..i-1 (as :func:`enclose_pair`)."""
-    lo[0, :] = vec
-    hi[0, :] = vec
-    count = 1
-    for l in range(i - 1, j, -1):
-        count = _walk_down(m, tab, off, per, l, count, 0, lo, hi, tlo, thi)
+def _pair_hull(m, axp, axn, j, count, lo, hi):
+    """Hull over the states of z_j^T C[j] v: the last step of :func:`enclose_pair`, once the
+    states hold R v over the cells of joints j+1..i-1."""
     out_lo, out_hi = np.inf, -np.inf
     for s in range(count):
         v = _lin3(m, j, _M_C, lo[s, 0], lo[s, 1], lo[s, 2], hi[s, 0], hi[s, 1], hi[s, 2])
@@ -372,17 +369,16 @@ def _ranges(m, axis, axp, axn, tab, off, per_of_d, vecs, walk, unit, budget_cell
     up_lo = np.empty((2 * budget_cells + n, 3))  # sum of per ** m, m < d
     up_hi = np.empty((2 * budget_cells + n, 3))
     start = np.zeros(n, dtype=np.int64)
-    for i in range(n):
-        for j in range(i):
-            d = i - j - 1
-            p = i * (i - 1) // 2 + j
-            for r in range(R):
-                if walk[r, i]:
-                    a, b = _pair(m, axp, axn, tab, off[d], per_of_d[d], i, j, vecs[r, i],
-                                 lo, hi, tlo, thi)
-                    if unit[r, i]:
-                        a, b = max(a, -1.0), min(b, 1.0)
-                    dots[r, p, 0], dots[r, p, 1] = a, b
+    for i in range(1, n):  # the pairs of neighbours (i, i-1): no joint between them
+        p = i * (i - 1) // 2 + i - 1
+        for r in range(R):
+            if walk[r, i]:
+                lo[0, :] = vecs[r, i]
+                hi[0, :] = vecs[r, i]
+                a, b = _pair_hull(m, axp, axn, i - 1, 1, lo, hi)
+                if unit[r, i]:
+                    a, b = max(a, -1.0), min(b, 1.0)
+                dots[r, p, 0], dots[r, p, 1] = a, b
     for i in range(n):
         for k in range(i - 1):
             d = i - k - 1
@@ -412,6 +408,13 @@ def _ranges(m, axis, axp, axn, tab, off, per_of_d, vecs, walk, unit, budget_cell
                         out_lo, out_hi = max(out_lo, -1.0), min(out_hi, 1.0)
                     t = i * (i - 1) * (i - 2) // 6 + j * (j - 1) // 2 + k
                     triples[r, t, 0], triples[r, t, 1] = out_lo, out_hi
+                # The walk now holds R v over the cells of joints k+1..i-1 on the grid of span
+                # i-k-1: what the pair (i, k) walks too. Its enclosure is one step away.
+                a, b = _pair_hull(m, axp, axn, k, count, lo, hi)
+                if unit[r, i]:
+                    a, b = max(a, -1.0), min(b, 1.0)
+                p = i * (i - 1) // 2 + k
+                dots[r, p, 0], dots[r, p, 1] = a, b
 
 
 def certified_ranges_many(chain: ChainConstants, lo, hi, rotors=("actual", "nominal", "error"),
