@@ -19,9 +19,15 @@ rotor vector, one walk per sub-box, the full sample arrays), in one run. Also ti
 Times are the best of a few repeats after a warm-up (compiled kernels loaded, friction bounds
 cached: what a process exploring many candidates sees); the reference runs once per size.
 Last line, JSON: {"bounds_s": {n: s}, "reference_s": {n: s}, "speedup": {n: x},
-"growth_exponent", "reference_growth_exponent", "assembly_s", "assembly_xacro_s",
-"max_abs_diff", "load_average"}; the growth exponent is the least-squares slope of log time
-against log n.
+"growth_exponent", "bounds_cpu_s", "reference_growth_exponent", "assembly_s",
+"assembly_xacro_s", "max_abs_diff", "load_average"}: wall-clock times (the best of the
+repeats; ``bounds_cpu_s`` the CPU time of this process, which other load on the machine does not
+inflate); the growth exponent is the least-squares slope of log time against log n.
+
+Growth: the enclosures cost one interval product per sub-box of each triple (i, k, j), on the
+grid of the span d = i - k - 1 (at most ``budget`` = 4096 cells, 2^d for d = 8..12, 1 beyond),
+the walks along the chain a fraction of that, the samples 20000 x n^3 / 6 products: at most
+O(n^3), and less while n is small (sum over spans of (n - d - 1) d cells(d): n^2.7 from 6 to 18).
 """
 
 from __future__ import annotations
@@ -59,13 +65,20 @@ def chain_config(n: int) -> RobotConfig:
     return parse_config(data, f"chain{n}", load_catalog())
 
 
-def _best(fn, repeats: int) -> tuple[float, object]:
-    best, out = math.inf, None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
+def _best(fn, repeats: int) -> tuple[float, float, object]:
+    """(best wall time [s], best CPU time of this process [s], result) over ``repeats`` calls,
+    and more while they take under 0.5 s in all (so that a short call on a loaded machine gets
+    a few chances at an uncontended slice)."""
+    wall = cpu = math.inf
+    out, spent, k = None, 0.0, 0
+    while k < repeats or (spent < 0.5 and k < 50):
+        t0, c0 = time.perf_counter(), time.process_time()
         out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
+        dt = time.perf_counter() - t0
+        wall, cpu = min(wall, dt), min(cpu, time.process_time() - c0)
+        spent += dt
+        k += 1
+    return wall, cpu, out
 
 
 def _screening(robot, p1_fn):
@@ -82,22 +95,23 @@ def bounds_scaling(sizes=(3, 6, 12, 18), repeats: int = 5, reference: bool = Tru
     algorithm, measured in this process (see the module docstring for what is timed)."""
     sizes = tuple(int(n) for n in sizes)
     _screening(robot_model_fast(chain_config(6)), property1)  # warm-up: kernels, caches
-    fast, ref, speedup, asm, asm_xacro = {}, {}, {}, {}, {}
+    fast, fast_cpu, ref, speedup, asm, asm_xacro = {}, {}, {}, {}, {}, {}
     diff = 0.0
     for n in sizes:
         config = chain_config(n)
-        asm[str(n)], robot = _best(lambda config=config: robot_model_fast(config), repeats)
-        asm_xacro[str(n)], _ = _best(lambda config=config: RobotModel.from_config(config), 1)
-        fast[str(n)], (p1, _) = _best(lambda robot=robot: _screening(robot, property1), repeats)
+        asm[str(n)], _, robot = _best(lambda config=config: robot_model_fast(config), repeats)
+        asm_xacro[str(n)], _, _ = _best(lambda config=config: RobotModel.from_config(config), 1)
+        fast[str(n)], fast_cpu[str(n)], (p1, _) = _best(
+            lambda robot=robot: _screening(robot, property1), repeats)
         if reference:
-            ref[str(n)], (p1_ref, _) = _best(lambda robot=robot: _screening(robot, property1_loop),
-                                             1)
+            ref[str(n)], _, (p1_ref, _) = _best(
+                lambda robot=robot: _screening(robot, property1_loop), 1)
             speedup[str(n)] = ref[str(n)] / fast[str(n)]
             for name in ("actual", "nominal", "error", "sampled"):
                 for got, want in zip(getattr(p1, name), getattr(p1_ref, name)):
                     if got.size:
                         diff = max(diff, float(np.abs(got - want).max()))
-    out = {"bounds_s": fast, "reference_s": ref, "speedup": speedup,
+    out = {"bounds_s": fast, "reference_s": ref, "speedup": speedup, "bounds_cpu_s": fast_cpu,
            "growth_exponent": _slope(sizes, [fast[str(n)] for n in sizes]) if len(sizes) > 1
            else math.nan,
            "reference_growth_exponent": (_slope(sizes, [ref[str(n)] for n in sizes])
@@ -116,6 +130,8 @@ def scaling_main(args) -> dict:
         print(f"{n:>4} {result['bounds_s'][n]:>11.4f} {ref:>14.3f} "
               f"{result['speedup'].get(n, math.nan):>8.1f}x {result['assembly_s'][n]:>17.4f} "
               f"{result['assembly_xacro_s'][n]:>16.4f}")
+    print("CPU time of the bounds [s]: " + ", ".join(f"n = {n}: {t:.4f}" for n, t in
+                                                      result["bounds_cpu_s"].items()))
     print(f"growth exponent {result['growth_exponent']:.2f} (reference "
           f"{result['reference_growth_exponent']:.2f}); max |difference| of Property 1 "
           f"{result['max_abs_diff']:.1e}; load average {result['load_average']}")
