@@ -1,9 +1,9 @@
 """Benchmarks: coupling terms batched vs. a loop; the screening bound's scaling with n.
 
 ``python analysis/bench_bounds.py [coupling]``: coupling terms of the spatial arm at 10^5
-configurations. The batched path (:func:`mrr_toolkit.coupling.coupling_terms`) walks the chain of housing
-rotations in numpy for all configurations at once; the reference calls Pinocchio's forward
-kinematics once per configuration and forms the products in Python
+configurations. The batched path (:func:`mrr_toolkit.coupling.coupling_terms`) walks the chain
+of housing rotations in numpy for all configurations at once; the reference calls Pinocchio's
+forward kinematics once per configuration and forms the products in Python
 (:func:`mrr_toolkit.coupling.coupling_loop`). Both run here, in the same process; the loop is
 timed on a subset and scaled, and the two results are compared on that subset.
 

@@ -198,7 +198,10 @@ def fused_multiply_add(typingctx, a, b, c):
 
 @njit(cache=True)
 def dot3(a0, a1, a2, b0, b1, b2):
-    """a . b as BLAS forms it: fused multiply-adds from the first component."""
+    """a . b as BLAS forms it: fused multiply-adds from the first component.
+
+    The kernels of :mod:`mrr_toolkit.intervals` compile it in too; numba's cache of those does
+    not notice an edit here (remove ``mrr_toolkit/__pycache__/*.nbi`` after one)."""
     return fused_multiply_add(a2, b2, fused_multiply_add(a1, b1, a0 * b0))
 
 

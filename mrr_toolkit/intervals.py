@@ -14,8 +14,9 @@ Two implementations of the same enclosures:
   intermediate enclosure that depends on joints l..i-1 only is computed once per cell of those
   joints and shared by every sub-box that continues it (a tree over the grid, not one walk per
   sub-box). The pair (i, k) and the triples (i, k, j) have the same grid (joints k+1..i-1): the
-  walk down from rotor i that serves the triples ends where the pair's walk ends. The cosine and sine ranges of each joint's cells are computed once per box and split
-  count and shared by all terms; the triples of one (i, k) share one grid, so the walk down from
+  walk down from rotor i that serves the triples ends where the pair's walk ends. The cosine and
+  sine ranges of each joint's cells are computed once per box and split count and shared by all
+  terms; the triples of one (i, k) share one grid, so the walk down from
   rotor i and the walk up from axis k serve every j between them, and the walk up serves the
   three rotor vectors (actual, nominal, error); a rotor vector equal to another, or zero, is not
   walked again. Per sub-box the arithmetic is the same as below, in the same order.
