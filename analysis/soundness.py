@@ -4,13 +4,14 @@ For the built-in robots and for randomly generated configurations from the catal
 number of modules, mountings, gear ratios and rotor inertias, friction datasheets with the
 nominal anywhere in its range, sensor imperfections, controller variant and control rate), the
 certificate is derived once per configuration; then the closed loop runs with the nominal true
-friction and with true friction drawn within the datasheet (seeded, and the sensor noise with
-it). Every run of a certified configuration is checked against the envelope at every plant
+friction, with true friction at four corners of the datasheet box (the stickiest first), and
+with true friction drawn within the datasheet (seeded, and the sensor noise with it). Every run of a certified configuration is checked against the envelope at every plant
 step: a run that leaves it is a *violation*, the one thing that must never happen. Configurations
 without a certificate are counted as such (their runs prove nothing either way).
 
 Prints, per configuration, the runs, violations and bound / max|e| (median and range over joints
-and runs), and as its last line the JSON summary; writes ``summary.json`` and ``table.md`` to
+and runs; the median over joints for the nominal run; and against the largest max|e| any run
+reached, the worst the datasheet showed), and as its last line the JSON summary; writes ``summary.json`` and ``table.md`` to
 ``--out`` (default ``out/soundness``, outside the tracked docs).
 
     python analysis/soundness.py --configs 24 --runs 45      # >= 1000 runs, about 3 minutes
@@ -79,6 +80,25 @@ def random_config(seed: int) -> dict:
             "modules": modules, "scenario": scenario}
 
 
+#: Runs 1-4 of every configuration put the true friction at corners of its datasheet box (the
+#: stickiest, the smoothest, and the two mixed ones) instead of a random draw.
+CORNERS = ((1, 1, 1, 0), (0, 0, 0, 1), (1, 0, 1, 0), (0, 1, 1, 1))
+
+
+def corner_friction(setup, corner) -> tuple:
+    """True friction at a corner of every joint's datasheet box (``corner``: per parameter b,
+    f_c, f_s, f_tau, 1 = the range's top), constant in position, with f_q at +rho_f."""
+    from mrr_toolkit.plant import TrueFriction
+
+    out = []
+    for sheet in setup.robot.modules:
+        fs = sheet.friction
+        mean = np.where(np.array(corner) == 1, fs.high.as_array(), fs.low.as_array())
+        out.append(TrueFriction(tuple(float(m) for m in mean), (0.0,) * 4, (1.0,) * 4,
+                                (0.0,) * 4, float(fs.rho_f), 3.0, 0.0))
+    return tuple(out)
+
+
 def study_one(job) -> dict:
     """Certificate and runs of one configuration (built-in name or dict): its record."""
     from mrr_toolkit.catalog import load_catalog
@@ -100,8 +120,14 @@ def study_one(job) -> dict:
                 "wall_s": time.perf_counter() - start}
     certified = setup.bounds.certified
     ratios, violations, failures = [], 0, 0
+    nominal, worst = [], np.zeros(setup.robot.n)
     for k in range(runs):
-        friction = None if k == 0 else draw_friction(setup, np.random.default_rng([k, 7]))
+        if k == 0:
+            friction = None
+        elif k <= len(CORNERS):
+            friction = corner_friction(setup, CORNERS[k - 1])
+        else:
+            friction = draw_friction(setup, np.random.default_rng([k, 7]))
         run = setup.run(friction=friction, seed=s.seed * 1000 + k)
         checks, reasons = check_run(setup, run, friction)
         left = [r for r in reasons if "certified envelope" in r]
@@ -110,11 +136,23 @@ def study_one(job) -> dict:
         if certified:
             ratios += [c.predicted_bound / c.max_abs_error for c in checks
                        if c.max_abs_error > 0]
+            if k == 0:
+                nominal = [c.predicted_bound / c.max_abs_error for c in checks
+                           if c.max_abs_error > 0]
+            if not reasons:
+                worst = np.maximum(worst, [c.max_abs_error for c in checks])
+    bound = [j.predicted_bound for j in setup.bounds.joints]
+    worst_ratio = [b / w for b, w in zip(bound, worst) if w > 0] if certified else []
     return {"robot": label, "certified": bool(certified), "designed": True, "error": None,
             "variant": s.variant, "rate": s.rate, "joints": setup.robot.n, "runs": runs,
             "violations": int(violations), "failures": int(failures),
             "reasons": list(setup.bounds.certificate.reasons)[:1] if not certified else [],
-            "ratios": ratios, "wall_s": time.perf_counter() - start}
+            "ratios": ratios, "nominal_ratios": nominal, "worst_ratios": worst_ratio,
+            "wall_s": time.perf_counter() - start}
+
+
+def _median(values) -> float:
+    return float(np.median(values)) if values else math.nan
 
 
 def summarize(records: list[dict]) -> dict:
@@ -124,7 +162,9 @@ def summarize(records: list[dict]) -> dict:
         per.append({"robot": r["robot"], "certified": r["certified"], "runs": r["runs"],
                     "violations": r["violations"], "failures": r["failures"],
                     "ratio_median": float(np.nanmedian(q)), "ratio_min": float(np.nanmin(q)),
-                    "ratio_max": float(np.nanmax(q)), "variant": r.get("variant"),
+                    "ratio_max": float(np.nanmax(q)),
+                    "nominal_median": _median(r.get("nominal_ratios")),
+                    "worst_median": _median(r.get("worst_ratios")), "variant": r.get("variant"),
                     "rate": r.get("rate"), "note": r["error"] or "; ".join(r.get("reasons", []))})
     certified = [p for p in per if p["certified"]]
     return {"study": "soundness", "configurations": len(per),
@@ -134,18 +174,27 @@ def summarize(records: list[dict]) -> dict:
             "violations": int(sum(p["violations"] for p in per)),
             "median_ratio_over_certified": float(np.median([p["ratio_median"]
                                                             for p in certified]))
+            if certified else None,
+            # Per configuration the median over joints of bound / max|e| of its nominal run, and
+            # of bound / the largest max|e| any of its runs reached (the datasheet's worst seen).
+            "median_nominal_ratio": float(np.nanmedian([p["nominal_median"] for p in certified]))
+            if certified else None,
+            "median_worst_ratio": float(np.nanmedian([p["worst_median"] for p in certified]))
             if certified else None, "robots": per}
 
 
 def table(summary: dict) -> str:
     lines = ["| robot | variant | rate [Hz] | certified | runs | violations | other failures "
-             "| bound/max\\|e\\| median (min-max) |", "|---|---|---|---|---|---|---|---|"]
+             "| bound/max\\|e\\| all runs, median (min-max) | nominal run | worst run |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for p in summary["robots"]:
         ratio = (f"{p['ratio_median']:.2f} ({p['ratio_min']:.2f}-{p['ratio_max']:.2f})"
                  if p["certified"] else "-")
+        nominal = f"{p['nominal_median']:.2f}" if p["certified"] else "-"
+        worst = f"{p['worst_median']:.2f}" if p["certified"] else "-"
         lines.append(f"| {p['robot']} | {p['variant'] or '-'} | {p['rate'] or '-'} | "
                      f"{'yes' if p['certified'] else 'no'} | {p['runs']} | {p['violations']} | "
-                     f"{p['failures']} | {ratio} |")
+                     f"{p['failures']} | {ratio} | {nominal} | {worst} |")
     return "\n".join(lines) + "\n"
 
 

@@ -29,9 +29,14 @@ tightest bound a linear argument gives for |w| <= W; nothing assumes a small T.
   qd_d(t) +- |e_dot|bound (:func:`mrr_toolkit.friction.window_bounds`); this covers the constant
   parameter error hat F - mid. Where the window holds 0 the joint may reverse or stick: hat f
   may have the old sign while the true friction is anything up to the static limit (the pulse
-  P). If |e_ddot| < |qdd_d| throughout that window the velocity is monotone there: it crosses
-  zero once and the pulse acts within one sample, at an unknown position (its worst response is
-  the max over the positions); otherwise the pulse counts in every sample of the window;
+  P). A pulse acts only in a sample where the velocity has a zero. If |e_ddot| < |qdd_d|
+  throughout the window the velocity is monotone there: one pulse, at an unknown sample. Else,
+  where the drive keeps the sign of qdd_d with room for the smooth mismatch and the datasheet
+  rules out a break-away backwards, the zeros lie in a first sample and a run of samples that
+  start at rest, and a joint at rest through a whole sample needs its held command within the
+  static limit (:meth:`EnvelopeProblem.pulse_counts`): 2 plus the longest run of samples that
+  pass that test. Otherwise the pulse counts in every sample of the window. Counted pulses
+  are placed at the window's worst samples (:func:`_worst_pulses`);
 * the robust and the adaptive terms as bounded inputs (their help is not credited): |u| <= sum
   rho w min(1, w |r|bound / eps), |v| <= sum w min(projection bound, k T sum |w| |r|bound);
   except u_u = -rho_f sat(r / eps), whose weight is 1: within its boundary layer it is exactly
@@ -40,7 +45,7 @@ tightest bound a linear argument gives for |w| <= W; nothing assumes a small T.
 * coupling of the lower joints: I_m (sum |z_mi^T z_j|max |qdd_j| + sum |z_mi^T (z_k x z_j)|max
   |qd_k qd_j|) with their envelopes;
 * the torque sensor (variant ``paper``): nonlinearity, ripple, noise (simulated as a Gaussian
-  truncated at ``NOISE_SIGMAS``, so this is a bound), half a resolution step; the reading's lag:
+  clipped at ``NOISE_SIGMAS``, so this is a bound), half a resolution step; the reading's lag:
   the change of rho along the reference over the reading window, the other joints' acceleration
   changes since the reading (sensitivities of :func:`reference_sensor_profile`, their envelopes'
   ``de_ddot``), the variation of S_ii within the segment; variants ``no-sensor`` and ``pd`` feed
@@ -48,8 +53,9 @@ tightest bound a linear argument gives for |w| <= W; nothing assumes a small T.
 * the reference's own change within the sample.
 
 **The fixed point.** W needs the envelopes (velocity windows, the lower joints' accelerations,
-the robust terms' |r|): passes start from zero assumptions and each assumes the previous pass's
-envelopes times (1 + ``MARGIN``). The certificate holds once a pass's envelopes lie within its
+the robust terms' |r|, and for the pulse counts e_ddot less its own sample's friction
+mismatch): passes start from zero assumptions and each assumes the previous pass's envelopes
+times (1 + ``MARGIN``). The certificate holds once a pass's envelopes lie within its
 assumptions at every sample, for every joint at once: then no trajectory can leave them (at a
 first exit time the disturbance bounds still held up to that time, and they give a value
 strictly inside). If no pass does, there is no certificate.
@@ -79,11 +85,12 @@ MARGIN = 0.05
 MAX_PASSES = 40
 #: An envelope beyond this [rad] certifies nothing (the simulation stops there as diverged).
 DIVERGED = 1.0
-#: The simulated sensor noise is a standard Gaussian truncated at this many sigmas.
+#: Longest reversal window [samples] whose pulses are placed one by one (longer: every sample).
+MAX_PULSE_WINDOW = 256
+#: The simulated sensor noise is a standard Gaussian clipped at this many sigmas.
 NOISE_SIGMAS = 3.0
 _NL_SLOPE = 1.5 * math.sqrt(3.0)  # max |N(x)| / |x| of the cubic nonlinearity, times nl FS
 
-MODE_ONE_PULSE, MODE_PULSES = 1, 2  # how the stiction pulse counts in a reversal window
 
 
 @dataclass(frozen=True)
@@ -127,6 +134,9 @@ class JointEnvelope:
         de_ddot: (K,) on the change of e_ddot from the last plant step of the sample before to
             any plant step of this one [rad/s^2] (what the other joints' sensors read late).
         terms: per disturbance term, its largest value [rad/s^2] (what dominates W).
+        e_ddot_nf: (K,) bound on |e_ddot| less the friction mismatch of the same sample
+            [rad/s^2] (what decides where the joint can stick); pulse_counts: per reversal
+            window, the samples that can hold a stiction pulse.
     """
 
     name: str
@@ -137,6 +147,8 @@ class JointEnvelope:
     r: np.ndarray
     de_ddot: np.ndarray
     terms: dict
+    e_ddot_nf: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    pulse_counts: tuple = ()
 
     @property
     def max_error(self) -> float:
@@ -279,6 +291,26 @@ def _stack_heads(kernels) -> np.ndarray:
     return np.column_stack([np.r_[h, np.full(L - h.size, t)] for h, t in kernels])
 
 
+def _worst_pulses(P: np.ndarray, heads: np.ndarray, tails: np.ndarray, n_p: int, span: int,
+                  min_lag: int = 0) -> np.ndarray:
+    """(span, C) bound on the response to at most ``n_p`` pulses, one sample each, at any of
+    the window's samples j (magnitudes ``P`` (Lw,) [rad/s^2]): at every output sample t (from
+    the window's first), the sum of the n_p largest P_j G(t - j) over j with t - j >=
+    ``min_lag``, G the kernel ``heads`` (H, C) [lags], ``tails`` (C,) beyond it."""
+    Lw, (H, C) = P.size, heads.shape
+    n_p = min(n_p, Lw)
+    out = np.empty((span, C))
+    near = min(span, H + Lw)
+    t = np.arange(near)[:, None]
+    lag = t - np.arange(Lw)[None, :]                            # (near, Lw)
+    G = np.concatenate([heads, tails[None, :]])[np.clip(lag, 0, H)]  # (near, Lw, C)
+    vals = np.where((lag >= min_lag)[..., None], P[None, :, None] * G, 0.0)
+    vals.sort(axis=1)
+    out[:near] = vals[:, Lw - n_p:, :].sum(axis=1)
+    out[near:] = n_p * float(P.max()) * tails[None, :]
+    return out
+
+
 def _causal(W, g):
     """y[k] >= sum_j g[k - j] W[j] for k < K: a causal convolution with the truncated kernel
     ``g = (head, tail)`` (overlap-add FFT), its cut tail counted at max W."""
@@ -385,6 +417,8 @@ class EnvelopeProblem:
         self.qd_abs = np.maximum(np.abs(self.qd_lo), np.abs(self.qd_hi))
         self.qdd_abs = np.abs(qdd[:-1]) + jerk * T          # max |qdd_d| over the sample
         self.qdd_min = np.abs(qdd[:-1]) - jerk * T          # min |qdd_d| over the sample
+        self.qd_k = qd[:-1].copy()                          # signed, at the samples
+        self.qdd_k = qdd[:-1].copy()
         self.qdd0 = np.abs(qdd[0])
         self.qdd_start = qdd[0].copy()                     # signed, at t = 0
         prof = self.profile = reference_sensor_profile(robot, references, t, payload_change)
@@ -462,8 +496,9 @@ class EnvelopeProblem:
         return self._kernel_cache[key]
 
     def disturbance(self, i: int, loop: JointLoop, A: dict) -> tuple:
-        """(W (K,), P (K,), Ybar (4, K), terms) of joint i under the assumed envelopes ``A``
-        (``A["e"], A["ed"], A["edd"], A["r"]``: (n, K) each) [rad/s^2]."""
+        """(W (K,), P (K,), Ybar (4, K), terms, F (K,)) of joint i under the assumed envelopes
+        ``A`` (``A["e"], A["ed"], A["edd"], A["r"]``: (n, K) each) [rad/s^2]; F is the
+        friction mismatch's share of W."""
         T, K = self.T, self.K
         sheet = self.robot.modules[i]
         Aed, Aedd, Ar = A["ed"][i], A["edd"][i], A["r"][i]
@@ -547,20 +582,80 @@ class EnvelopeProblem:
             ("friction", F), ("stiction_pulse", P), ("coupling", C), ("sensor", Ds),
             ("robust_terms", U), ("adaptive_terms", V), ("reference", ref + 0 * F))}
         terms.update({name: float(np.max(x / (loop.gamma * Mt))) for name, x in parts.items()})
-        return W, P / Mt, Ybar, terms
+        return W, P / Mt, Ybar, terms, F / Mt
+
+    def _segment_constants(self, i: int, loop: JointLoop) -> tuple:
+        """Per sample, the loop constants of its segment: (beta, alpha, M + mu0, kappa)."""
+        out = np.empty((4, self.K))
+        for k0, k1 in self.segments[i]:
+            beta, alpha, Mt = self._loop_constants(i, loop, k0)
+            out[:, k0:k1] = np.array([beta, alpha, Mt, self._kappa(i, loop, k0)])[:, None]
+        return tuple(out)
+
+    def pulse_counts(self, i: int, loop: JointLoop, A: dict, windows, W, P, Fn) -> list:
+        """Per reversal window (a, b), how many of its samples can hold a stiction pulse.
+
+        A pulse acts in sample k only if the velocity has a zero in it (module docstring).
+        With ``s1`` the sign of qdd_d over the window and G the drive (everything but the
+        joint's own friction), G / (M + mu0) = qdd_d + (e_ddot less the friction mismatch),
+        so ``Gamma = |qdd_d|min - edd_nf > F`` gives sign(G) = s1 with room for the smooth
+        mismatch. Then a joint moving with s1 and its controller's friction of sign s1
+        accelerates away from zero; one at rest at t_k (hat f = 0) breaks away only towards
+        s1; and one that reaches zero while hat f has the old sign s0 breaks back towards s0
+        only if |hat f| + rho_f > f_c + f_s + (M + mu0) Gamma, which the datasheet excludes
+        here. So the zeros lie in a first sample k1 and the following samples that start at
+        rest, and every sample k between them but the last starts *and* ends at rest. At rest
+        e_dot_k = -qd_d(t_k), so the held command is known but for e_k: the static limit
+        holds the joint only if |qdd_d + (2 beta lambda + kappa) qd_d(t_k)| <= (f_c + f_s +
+        rho_f) / (M + mu0) + alpha |e_ddot(t_r)| + W_other + (beta lambda^2 + kappa lambda) E_k.
+        The count is 2 plus the longest run of samples that pass that test; a window where
+        the premises fail counts every sample. A window where |e_ddot| < |qdd_d| throughout
+        holds one pulse (the velocity is monotone)."""
+        spec = self.robot.modules[i].friction
+        nom, lo, hi = spec.nominal, spec.low, spec.high
+        beta, alpha, Mt, kappa = self._segment_constants(i, loop)
+        lam = loop.lam
+        Aedd, Aed = A["edd"][i], A["ed"][i]
+        vmax = np.maximum(np.abs(self.qd_lo[:, i] - Aed), np.abs(self.qd_hi[:, i] + Aed))
+        hat_f_max = nom.f_c + nom.f_s + abs(nom.b) * vmax
+        static_min, static_max = lo.f_c + lo.f_s, hi.f_c + hi.f_s
+        gamma = self.qdd_min[:, i] - A["edd_nf"][i]
+        edd_read = _window_max(Aedd, self.back[i], 0)
+        H = (static_max + spec.rho_f) / Mt + alpha * edd_read + (W - Fn)
+        X = np.abs(self.qdd_k[:, i] + (2.0 * beta * lam + kappa) * self.qd_k[:, i])
+        stick = X - self.jerk[i] * self.T <= H + (beta * lam * lam + kappa * lam) * A["e"][i]
+        counts = []
+        for a, b in windows:
+            if b - a > MAX_PULSE_WINDOW:
+                counts.append(b - a)
+                continue
+            if np.all(Aedd[a:b] < self.qdd_min[a:b, i]):
+                counts.append(1)
+                continue
+            g = gamma[a:b]
+            if not (np.all(g > Fn[a:b]) and np.all(
+                    hat_f_max[a:b] + spec.rho_f <= static_min + Mt[a:b] * g)):
+                counts.append(b - a)
+                continue
+            runs = _runs(stick[a:b])
+            longest = max((r1 - r0 for r0, r1 in runs), default=0)
+            counts.append(int(min(b - a, 2 + longest)))
+        return counts
 
     def joint_pass(self, i: int, loop: JointLoop, A: dict) -> JointEnvelope:
         """Joint i's envelope under the assumed envelopes ``A`` of every joint."""
-        W, P, _, terms = self.disturbance(i, loop, A)
+        W, P, _, terms, Fn = self.disturbance(i, loop, A)
         K, S = self.K, self.substeps
-        mode = np.zeros(K, np.int8)
         windows = _runs(P > 0)
-        for a, b in windows:
-            monotone = bool(np.all(A["edd"][i][a:b] < self.qdd_min[a:b, i]))
-            mode[a:b] = MODE_ONE_PULSE if monotone else MODE_PULSES
-        W = W + np.where(mode == MODE_PULSES, P, 0.0)
+        counts = self.pulse_counts(i, loop, A, windows, W, P, Fn)
+        every = np.zeros(K, bool)  # windows whose every sample holds a pulse: P joins W
+        for (a, b), n_p in zip(windows, counts):
+            every[a:b] = n_p >= b - a
+        direct = Fn + np.where(every, P, 0.0)  # what acts within the sample itself
+        W = W + np.where(every, P, 0.0)
         E, Ed, Ea, R = np.empty((K, S)), np.empty((K, S + 1)), np.empty((K, S)), np.empty(K)
         Dd = np.empty((K, S))
+        Enf = np.empty((K, S))  # e_ddot less the friction mismatch of its own sample
         e0 = abs(self.initial_error[i][0])
         a_delay, _ = self._delay(i)
         for seg, (k0, k1) in enumerate(self.segments[i]):
@@ -578,31 +673,38 @@ class EnvelopeProblem:
             Ea[k0:k1] = hom[2] + np.column_stack([_causal(w_seg, g) for g in dist[2]])
             R[k0:k1] = hom[3] + _causal(w_seg, dist[3])
             Dd[k0:k1] = hom[4] + np.column_stack([_causal(w_seg, g) for g in dist[4]])
-            for a, b in windows:  # one pulse per window, anywhere in it: the worst position
+            Enf[k0:k1] = np.maximum(Ea[k0:k1] - direct[k0:k1, None], 0.0)
+            heads = tails = None
+            for (a, b), n_p in zip(windows, counts):  # n_p pulses, at the worst samples
                 lo, hi = max(a, k0), min(b, k1)
-                if lo >= hi or mode[a] != MODE_ONE_PULSE:
+                if lo >= hi or n_p >= b - a:
                     continue
-                outs = (E, Ed, Ea, R, Dd)
-                pulse = [np.zeros_like(x[k0:k1]) for x in outs]
-                heads = [_stack_heads(dist[q]) if q != 3 else dist[3][0] for q in range(5)]
-                tails = [max(g[1] for g in dist[q]) if q != 3 else dist[3][1] for q in range(5)]
-                for j in range(lo, hi):
-                    for q, x in enumerate(pulse):
-                        L = min(k1 - j, heads[q].shape[0])
-                        seg_x = x[j - k0:j - k0 + L]
-                        np.maximum(seg_x, P[j] * heads[q][:L], out=seg_x)
-                        x[j - k0 + L:] = np.maximum(x[j - k0 + L:], P[j] * tails[q])
-                for x, pu in zip(outs, pulse):
-                    x[k0:k1] += pu
+                if heads is None:
+                    heads = [_stack_heads(dist[q]) if q != 3 else dist[3][0][:, None]
+                             for q in range(5)]
+                    tails = [np.array([g[1] for g in dist[q]]) if q != 3
+                             else np.array([dist[3][1]]) for q in range(5)]
+                span = k1 - lo
+                for q, x in enumerate((E, Ed, Ea, R, Dd)):
+                    add = _worst_pulses(P[lo:hi], heads[q], tails[q], n_p, span)
+                    if q == 3:
+                        x[lo:k1] += add[:, 0]
+                    else:
+                        x[lo:k1] += add
+                    if q == 2:
+                        Enf[lo:k1] += _worst_pulses(P[lo:hi], heads[q], tails[q], n_p, span,
+                                                    min_lag=1)
         e_plant = np.r_[e0, E.ravel()]
         e_start = np.r_[e0, E[:-1, -1]]
         name = self.robot.joint_names[i]
         return JointEnvelope(name, e_plant, np.maximum(E.max(axis=1), e_start),
-                             Ed.max(axis=1), Ea.max(axis=1), R, Dd.max(axis=1), terms)
+                             Ed.max(axis=1), Ea.max(axis=1), R, Dd.max(axis=1), terms,
+                             Enf.max(axis=1), tuple(counts))
 
     # ------------------------------------------------------------------ fixed points
     def zero_assumptions(self) -> dict:
-        return {key: np.zeros((self.n, self.K)) for key in ("e", "ed", "edd", "r", "dedd")}
+        return {key: np.zeros((self.n, self.K))
+                for key in ("e", "ed", "edd", "r", "dedd", "edd_nf")}
 
     @staticmethod
     def _within(env: JointEnvelope, A: dict, i: int) -> bool:
@@ -611,7 +713,7 @@ class EnvelopeProblem:
     @staticmethod
     def _fields(env: JointEnvelope):
         return (("e", env.e), ("ed", env.e_dot), ("edd", env.e_ddot), ("r", env.r),
-                ("dedd", env.de_ddot))
+                ("dedd", env.de_ddot), ("edd_nf", env.e_ddot_nf))
 
     @staticmethod
     def _assume(env: JointEnvelope, A: dict, i: int) -> None:

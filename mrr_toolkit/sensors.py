@@ -8,7 +8,7 @@
 * ripple: amplitude ``ripple |tau|`` (mode ``reading``) or ``ripple FS`` (mode ``full_scale``),
   as ``sin(phase)`` with the phase locked to the rotor angle (``per_rev`` periods per rotor
   revolution, the usual cogging and strain-wave pattern) or at a fixed ``frequency`` [Hz];
-* white Gaussian noise of standard deviation ``noise`` [N m], truncated at 3 sigma (a bounded
+* white Gaussian noise of standard deviation ``noise`` [N m], clipped at 3 sigma (a bounded
   noise, which the certified envelope can cover);
 * quantisation to ``resolution`` [N m]; saturation at +-FS;
 * delay [s]: the reading is the true torque of ``delay`` ago, linearly interpolated between

@@ -198,7 +198,7 @@ def simulate(robot: RobotModel, controller: DistributedController, references, f
     X = new_state(q, qd, robot.gear)
     fr = np.array([f.row() for f in friction])
     SENS = np.column_stack([pack_sensors(sensors), [s.spec.delay * rate for s in sensors]])
-    # Gaussian noise truncated at NOISE_SIGMAS: a bounded noise, as the certificate assumes.
+    # Gaussian noise clipped at +-NOISE_SIGMAS sigma: a bounded noise, as the certificate assumes.
     noise = np.clip(np.random.default_rng(seed).standard_normal((steps, n)), -NOISE_SIGMAS,
                     NOISE_SIGMAS)
     P, C, state = controller.packed()

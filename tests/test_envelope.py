@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from mrr_toolkit.catalog import FrictionParams, FrictionSpec
-from mrr_toolkit.envelope import _respond, _segment_kernels, _truncate
+from mrr_toolkit.envelope import _respond, _segment_kernels, _truncate, _worst_pulses
 from mrr_toolkit.friction import window_bounds
 
 from conftest import robot_data, run_script, write_yaml
@@ -59,6 +59,33 @@ def test_the_response_integrates_a_held_acceleration_exactly():
     expected = [0.5 * h * h + m * h * h for m in range(L * S)]
     np.testing.assert_allclose(out[0].ravel(), expected, rtol=1e-12)
     assert out[1][0, 1] == pytest.approx(h) and out[1][-1, -1] == pytest.approx(h)
+
+
+@pytest.mark.parametrize("n_p,min_lag", [(1, 0), (2, 0), (3, 1)])
+def test_worst_placement_of_pulses_is_the_brute_force_maximum(n_p, min_lag):
+    """At every output sample, the bound on n_p pulses placed anywhere in the window equals the
+    largest response over every choice of n_p window samples (the kernel is non-negative)."""
+    import itertools
+
+    rng = np.random.default_rng(3)
+    Lw, H, C, span = 6, 9, 2, 20
+    P = rng.uniform(0.2, 2.0, Lw)
+    heads = rng.uniform(0.0, 1.0, (H, C))
+    tails = rng.uniform(0.0, 0.05, C)
+    got = _worst_pulses(P, heads, tails, n_p, span, min_lag=min_lag)
+
+    def G(lag):
+        return heads[lag] if lag < H else tails
+
+    for t in range(span):
+        best = np.zeros(C)
+        for js in itertools.combinations(range(Lw), n_p):
+            y = sum((P[j] * G(t - j) if t - j >= min_lag else np.zeros(C)) for j in js)
+            best = np.maximum(best, y)
+        if t >= H + Lw:  # far out the bound may exceed the truth: every lag in the tail
+            assert np.all(got[t] >= best - 1e-12)
+        else:
+            np.testing.assert_allclose(got[t], best, rtol=1e-12, atol=1e-15)
 
 
 def test_truncation_keeps_the_kernel_sum():
