@@ -13,16 +13,17 @@ Two implementations of the same enclosures:
   term is a tensor product, and the chain of rotations is walked one joint at a time, so that an
   intermediate enclosure that depends on joints l..i-1 only is computed once per cell of those
   joints and shared by every sub-box that continues it (a tree over the grid, not one walk per
-  sub-box). The pair (i, k) and the triples (i, k, j) have the same grid (joints k+1..i-1): the
-  walk down from rotor i that serves the triples ends where the pair's walk ends. The cosine and
-  sine ranges of each joint's cells are computed once per box and split count and shared by all
-  terms; the triples of one (i, k) share one grid, so the walk down from
-  rotor i and the walk up from axis k serve every j between them, and the walk up serves the
-  three rotor vectors (actual, nominal, error); a rotor vector equal to another, or zero, is not
-  walked again. Per sub-box the arithmetic is the same as below, in the same order.
+  sub-box). The cosine and sine ranges of each joint's cells are computed once per box and split
+  count and shared by all terms. The pair (i, k) and the triples (i, k, j) have one grid (joints
+  k+1..i-1): the walk down from rotor i serves every j between them and ends where the pair's
+  walk ends, and the walk up from axis k serves every j and the three rotor vectors (actual,
+  nominal, error); a rotor vector equal to an earlier one, or zero, is not walked again. Per
+  sub-box the arithmetic is the reference's, in the same order (3-vector products as fused
+  multiply-adds, as the BLAS behind numpy's matmul forms them).
 * :func:`certified_ranges_loop`: the reference, one term at a time and one walk per sub-box in
   numpy (:func:`enclose_pair`, :func:`enclose_triple`). Tests check that both agree to rounding
-  (``tests/test_intervals.py``); ``analysis/bench_bounds.py scaling`` times them.
+  (bitwise on the catalog's robots; ``tests/test_intervals.py``); ``analysis/bench_bounds.py
+  scaling`` times them.
 
 As in the reference, the arithmetic rounds to nearest (no directed rounding): an enclosure is
 sound up to a few units in the last place of its ends.
