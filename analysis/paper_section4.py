@@ -33,6 +33,7 @@ import io
 import json
 import math
 import os
+import sys
 import time
 from pathlib import Path
 
@@ -46,6 +47,7 @@ from PIL import Image  # noqa: E402
 
 from mrr_toolkit.catalog import load_catalog  # noqa: E402
 from mrr_toolkit.config import parse_config  # noqa: E402
+from mrr_toolkit.progress import Bar  # noqa: E402
 from mrr_toolkit.resources import robots_dir  # noqa: E402
 from mrr_toolkit.scenario import parse_scenario  # noqa: E402
 from mrr_toolkit.verify import check_run, prepare  # noqa: E402
@@ -73,13 +75,48 @@ def robot_data(name: str) -> dict:
     return copy.deepcopy(yaml.safe_load((robots_dir() / f"{name}.yaml").read_text("utf-8")))
 
 
+def planned_runs() -> int:
+    """How many runs :func:`main` makes: Fig. 2 and the variants, the joints moving alone, the
+    ripple (of the reading, and of full scale), nonlinearity and delay levels, and the gear
+    ratios (ideal and nonlinear sensor, two ways)."""
+    return (len(VARIANTS) + 3 + (len(RIPPLES) - 1) + 1 + (len(NONLINEARITIES) - 1)
+            + (len(DELAYS_MS) - 1) + 2 * 2 * len(GEARS))
+
+
+class Progress:
+    """One bar on stderr counting the study's runs to the end, with an ETA (on a terminal, unless
+    ``quiet``); within a run it moves with the simulated control samples."""
+
+    def __init__(self, desc: str, total: int, quiet: bool = False):
+        self.total, self.done, self.shown = total, 0, None
+        self.bar = None if quiet or not sys.stderr.isatty() else Bar(desc)
+        self.tick(0, 1)
+
+    def tick(self, k: int, steps: int) -> None:
+        """``k`` of the current run's ``steps`` control samples are simulated (the bar is
+        redrawn when the count it shows, in tenths of a run, changes)."""
+        count = round(self.done + min(k, steps) / max(steps, 1), 1)
+        if self.bar is not None and count != self.shown:
+            self.shown = count
+            self.bar.update_to(count, self.total)
+
+    def finished(self) -> None:
+        self.done += 1
+        self.tick(0, 1)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
 class Runner:
     """Runs scenarios (robot data + scenario overrides) and keeps every result by label."""
 
-    def __init__(self, duration: float | None):
+    def __init__(self, duration: float | None, progress: Progress | None = None):
         self.duration = duration
         self.catalog = load_catalog()
         self.runs: dict[str, dict] = {}
+        self.progress = progress
 
     def config(self, data: dict, label: str):
         return parse_config(data, f"<{label}>", self.catalog)
@@ -99,7 +136,7 @@ class Runner:
         if reference is not None:
             trajs = parse_scenario(config, {**ov, "trajectory": reference}).trajectories
             setup.scenario = dataclasses.replace(scenario, trajectories=trajs)
-        res = setup.run()
+        res = setup.run(progress=None if self.progress is None else self.progress.tick)
         checks, reasons = check_run(setup, res)
         wall = time.perf_counter() - t0
         rec = {"label": label, "group": group, "param": param, "setup": setup, "res": res,
@@ -128,6 +165,8 @@ class Runner:
             rec["sensor_induced_rms"] = np.zeros(res.e.shape[1])
             rec["sensor_induced_max_late"] = np.zeros(res.e.shape[1])
         self.runs[label] = rec
+        if self.progress is not None:
+            self.progress.finished()
         return rec
 
     def _bound_with_sensor(self, data: dict, sensor: dict, label: str) -> np.ndarray:
@@ -220,15 +259,23 @@ def plot_sensor_fig(recs: list, joint: int, title: str, path: Path, legend_fmt,
     panels = 1 + len(lower_groups) + (zoom is not None)
     fig, axes = plt.subplots(panels, 1, layout="constrained", figsize=(11, 2.5 * panels + 0.7))
     top = axes[0]
-    for rec in recs:
+    # The curves of e lie within max|e - e_ideal| of each other, far less than a line's width:
+    # the first (the ideal sensor) is drawn wide and pale beneath the others, dashed, so that
+    # each can be seen; their differences are the panels below.
+    styles = [dict(lw=3.2, alpha=0.45)] + [dict(lw=0.9, ls=ls) for ls in
+                                           ("-", "--", "-.", ":", (0, (5, 1, 1, 1)))]
+    for k, rec in enumerate(recs):
         res = rec["res"]
-        top.plot(res.t, res.e[:, joint] * URAD, lw=0.8, color=color[rec["label"]],
+        top.plot(res.t, res.e[:, joint] * URAD, color=color[rec["label"]],
+                 **styles[min(k, len(styles) - 1)], zorder=2 + k,
                  label=legend_fmt(rec) + f": max|e| = {rec['max_abs_error'][joint] * URAD:.3f} "
                                          "µrad")
+    spread = max(rec["sensor_induced_max"][joint] for rec in recs) * URAD
     top.set_ylabel(f"joint {joint + 1} error e [µrad]")
     top.set_title(title, fontsize=10)
     top.set_xlabel("time t [s]")
-    _legend_right(top)
+    _legend_right(top, title=f"each within {spread:.3g} µrad of the first\n(the differences: "
+                             "panels below)", title_fontsize=8, alignment="left")
     groups = [(g, None) for g in lower_groups]
     if zoom is not None:
         groups.append((lower_groups[0], zoom))
@@ -253,7 +300,7 @@ def plot_sensor_fig(recs: list, joint: int, title: str, path: Path, legend_fmt,
 
 
 def plot_gear(study: dict, runs: dict, path: Path) -> None:
-    fig, (a1, a2) = plt.subplots(1, 2, layout="constrained", figsize=(12, 4.8))
+    fig, (a1, a2) = plt.subplots(1, 2, layout="constrained", figsize=(12, 5.2))
     styles = {"M": ("-", "o", "M_i kept (I_m = M_i / γ)"),
               "I_m": ("--", "s", "I_m kept (M_i = I_m γ)")}
     g = np.array(GEARS)
@@ -274,7 +321,8 @@ def plot_gear(study: dict, runs: dict, path: Path) -> None:
                  f"ratio\n(e_ideal: same robot, ideal sensor); log-log slope {slope['M']:.2f} "
                  f"(M_i kept), {slope['I_m']:.2f} (I_m kept)", fontsize=10)
     a1.grid(alpha=0.3, which="both")
-    a1.legend(fontsize=7)
+    a1.legend(fontsize=7, ncol=2, loc="upper center", bbox_to_anchor=(0.5, -0.16),
+              frameon=False)
     for gear in GEARS:
         rec = runs[gear_label(gear, "M")]
         a2.plot(rec["res"].t[:len(rec["de"])], rec["de"][:, 0] * URAD, lw=0.8,
@@ -283,9 +331,8 @@ def plot_gear(study: dict, runs: dict, path: Path) -> None:
     a2.set_ylabel("joint 1: e - e_ideal [µrad]")
     a2.set_title("Joint 1, M_i kept: sensor-induced error over time", fontsize=10)
     a2.grid(alpha=0.3)
-    lo, hi = a2.get_ylim()
-    a2.set_ylim(lo, hi + 0.5 * (hi - lo))
-    a2.legend(fontsize=8, loc="upper right")
+    a2.legend(fontsize=8, ncol=3, loc="upper center", bbox_to_anchor=(0.5, -0.16),
+              frameon=False)
     _save(fig, path)
 
 
@@ -449,11 +496,25 @@ def main(argv=None) -> dict:
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output folder")
     parser.add_argument("--duration", type=float, default=None,
                         help="simulated time [s] (default: the scenario's 18 s)")
+    parser.add_argument("-q", "--quiet", action="store_true",
+                        help="no progress bar (it shows only on a terminal anyway)")
     args = parser.parse_args(argv)
     start = time.perf_counter()
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
-    R = Runner(args.duration)
+    progress = Progress("paper_section4", planned_runs(), args.quiet)
+    try:
+        summary, md = _study(Runner(args.duration, progress), out, start)
+    finally:
+        progress.close()
+    print(md)
+    print(json.dumps(summary))
+    return summary
+
+
+def _study(R: Runner, out: Path, start: float) -> tuple[dict, str]:
+    """Every run, figure and table of the study into ``out``; returns the summary and the
+    Markdown table."""
     base = robot_data(ROBOT)
 
     # Fig. 2 and the variants
@@ -618,10 +679,8 @@ def main(argv=None) -> dict:
     md += "\n" + claims_markdown(summary)
     (out / "table.md").write_text("# Paper section 4: tracking errors per scenario\n\n" + md,
                                   encoding="utf-8")
-    print(md)
     (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n", encoding="utf-8")
-    print(json.dumps(summary))
-    return summary
+    return summary, md
 
 
 if __name__ == "__main__":

@@ -35,6 +35,7 @@ import csv
 import io
 import json
 import os
+import sys
 import time
 from pathlib import Path
 
@@ -48,6 +49,7 @@ from PIL import Image  # noqa: E402
 
 from mrr_toolkit.catalog import load_catalog  # noqa: E402
 from mrr_toolkit.config import parse_config  # noqa: E402
+from mrr_toolkit.progress import Bar  # noqa: E402
 from mrr_toolkit.resources import robots_dir  # noqa: E402
 from mrr_toolkit.scenario import parse_scenario  # noqa: E402
 from mrr_toolkit.verify import check_run, prepare  # noqa: E402
@@ -98,7 +100,35 @@ def controller_fingerprint(setup) -> dict:
     return out
 
 
-def run_all(duration: float | None, payload_time: float) -> dict:
+class Progress:
+    """One bar on stderr counting the study's runs to the end, with an ETA (on a terminal, unless
+    ``quiet``); within a run it moves with the simulated control samples."""
+
+    def __init__(self, desc: str, total: int, quiet: bool = False):
+        self.total, self.done, self.shown = total, 0, None
+        self.bar = None if quiet or not sys.stderr.isatty() else Bar(desc)
+        self.tick(0, 1)
+
+    def tick(self, k: int, steps: int) -> None:
+        """``k`` of the current run's ``steps`` control samples are simulated (the bar is
+        redrawn when the count it shows, in tenths of a run, changes)."""
+        count = round(self.done + min(k, steps) / max(steps, 1), 1)
+        if self.bar is not None and count != self.shown:
+            self.shown = count
+            self.bar.update_to(count, self.total)
+
+    def finished(self) -> None:
+        self.done += 1
+        self.tick(0, 1)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def run_all(duration: float | None, payload_time: float,
+            progress: Progress | None = None) -> dict:
+    """Every configuration with every controller variant: (label, variant) -> its record."""
     catalog = load_catalog()
     runs = {}
     for label, (data, overrides) in configurations(payload_time).items():
@@ -109,7 +139,7 @@ def run_all(duration: float | None, payload_time: float) -> dict:
                 ov["duration"] = duration
             t0 = time.perf_counter()
             setup = prepare(parse_scenario(config, ov))
-            res = setup.run()
+            res = setup.run(progress=None if progress is None else progress.tick)
             checks, reasons = check_run(setup, res)
             runs[(label, variant)] = {
                 "label": label, "variant": variant, "setup": setup, "res": res,
@@ -121,6 +151,8 @@ def run_all(duration: float | None, payload_time: float) -> dict:
                 "max_sensor_torque": np.array([c.max_sensor_torque for c in checks]),
                 "sensor_full_scale": np.array([c.sensor_full_scale for c in checks]),
                 "fingerprint": controller_fingerprint(setup)}
+            if progress is not None:
+                progress.finished()
     for (label, variant), rec in runs.items():
         ref = runs[(REFERENCE, variant)]
         n = min(len(ref["res"].t), len(rec["res"].t))
@@ -163,20 +195,27 @@ def plot_errors(runs: dict, labels: list, path: Path, payload_time: float) -> No
     fig, axes = plt.subplots(len(names), 1, layout="constrained", sharex=True,
                              figsize=(11, 2.3 * len(names) + 0.8))
     for i, (ax, nm) in enumerate(zip(axes, names)):
-        bound = None
+        bounds = []
         for k, lab in enumerate(labels):
             rec = runs[(lab, "paper")]
             if nm not in rec["names"]:
                 continue
             j = rec["names"].index(nm)
-            bound = rec["predicted_bound"][j]
-            ax.plot(rec["res"].t, rec["res"].e[:, j] * URAD, lw=0.8, color=f"C{k}",
-                    ls=_style(lab),
+            bounds.append(rec["predicted_bound"][j])
+            # the curves lie within a few µrad of each other: the first drawn wide and pale
+            # beneath the others, so that none hides another
+            wide = len(bounds) == 1  # the first curve of this joint
+            ax.plot(rec["res"].t, rec["res"].e[:, j] * URAD, color=f"C{k}", ls=_style(lab),
+                    lw=3.2 if wide else 0.9, alpha=0.45 if wide else 1.0, zorder=2 + k,
                     label=f"{lab}: max|e| = {rec['max_abs_error'][j] * URAD:.3f} µrad")
         ax.axvline(payload_time, color="0.5", lw=0.6, ls=":")
         ax.set_ylabel(f"{nm} error e [µrad]")
-        ax.set_title(f"joint {i + 1} ({nm}), predicted bound ±{bound * URAD:.1f} µrad "
-                     f"(same in every configuration)", fontsize=9, loc="left")
+        lo, hi = min(bounds) * URAD, max(bounds) * URAD
+        ax.set_title(f"joint {i + 1} ({nm}): certified bound "
+                     + (f"±{lo:.1f} µrad in every configuration" if np.isclose(lo, hi) else
+                        f"±{lo:.1f} to ±{hi:.1f} µrad over the configurations (its envelope "
+                        "moves with what is above it; its controller does not)"),
+                     fontsize=9, loc="left")
         ax.grid(alpha=0.3)
         _legend_right(ax)
     fig.suptitle("Reconfiguration with unchanged module controllers (paper's controller, eq. "
@@ -201,9 +240,10 @@ def plot_change(runs: dict, labels: list, path: Path, payload_time: float) -> No
                 if nm not in rec["de"]:
                     continue
                 d = rec["de"][nm]
-                ax.plot(rec["res"].t[:len(d)], d * URAD, lw=0.8, color=f"C{k}",
-                        ls=_style(lab),
-                        label=lab)
+                # each curve thinner than the one before, on top of it: where two coincide
+                # (the 500 N m sensors' runs and the 200 N m ones in range) both still show
+                ax.plot(rec["res"].t[:len(d)], d * URAD, lw=max(0.8, 2.6 - 0.35 * k),
+                        color=f"C{k}", ls=_style(lab), zorder=2 + k, label=lab)
             ax.axvline(payload_time, color="0.5", lw=0.6, ls=":")
             ax.grid(alpha=0.3)
             if c == 0:
@@ -291,14 +331,20 @@ def main(argv=None) -> dict:
     parser.add_argument("--duration", type=float, default=None,
                         help="simulated time [s] (default: the scenario's 18 s); the payload "
                              "arrives at half of it when shorter than 18 s")
+    parser.add_argument("-q", "--quiet", action="store_true",
+                        help="no progress bar (it shows only on a terminal anyway)")
     args = parser.parse_args(argv)
     start = time.perf_counter()
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
     payload_time = PAYLOAD["time"] if args.duration is None or args.duration >= 18.0 \
         else args.duration / 2
-    runs = run_all(args.duration, payload_time)
     labels = list(configurations(payload_time))
+    progress = Progress("reconfiguration", len(labels) * len(VARIANTS), args.quiet)
+    try:
+        runs = run_all(args.duration, payload_time, progress)
+    finally:
+        progress.close()
     duration = float(runs[(REFERENCE, "paper")]["res"].t[-1])
 
     files = ["errors.png", "change.png", "table.csv", "table.md", "summary.json"]

@@ -556,16 +556,17 @@ def legends_clear(fig) -> list[str]:
 
 
 def data_range(ax):
-    """(lo, hi) of every y value drawn in data coordinates on ``ax`` (lines, horizontal lines;
-    not vertical lines, whose y is in axes coordinates)."""
+    """(lo, hi) of every y value drawn in data coordinates on ``ax`` and the axes sharing its y
+    scale (lines, horizontal lines; not vertical lines, whose y is in axes coordinates)."""
     import numpy as np
 
     ys = []
-    for line in ax.get_lines():
-        _, y_in_data = line.get_transform().contains_branch_seperately(ax.transData)
-        if y_in_data:
-            y = np.asarray(line.get_ydata(), float)
-            ys.append(y[np.isfinite(y)])
+    for sibling in ax.get_shared_y_axes().get_siblings(ax):
+        for line in sibling.get_lines():
+            _, y_in_data = line.get_transform().contains_branch_seperately(sibling.transData)
+            if y_in_data:
+                y = np.asarray(line.get_ydata(), float)
+                ys.append(y[np.isfinite(y)])
     ys = np.concatenate(ys) if ys else np.zeros(0)
     return (float(ys.min()), float(ys.max())) if ys.size else None
 

@@ -1,15 +1,19 @@
 """The reproducible studies in analysis/: each runs end to end on a short simulation, writes its
-figures and tables, and prints a JSON summary with the keys the docs rely on."""
+figures and tables, and prints a JSON summary with the keys the docs rely on. Every figure is
+checked as drawn (its y-limits against its data, its legends against its curves), and on a
+terminal a bar counts the study's runs to the end."""
 
 from __future__ import annotations
 
 import importlib.util
 import json
+import re
 import sys
 
 import pytest
 
 from conftest import REPO
+from test_report import legends_clear, y_fits
 
 
 def _load(name: str):
@@ -21,16 +25,50 @@ def _load(name: str):
     return module
 
 
-def _last_json(capsys) -> dict:
-    lines = capsys.readouterr().out.strip().splitlines()
-    return json.loads(lines[-1])
+def _outputs(capsys) -> tuple[dict, str]:
+    """The JSON summary (stdout's last line) and stderr."""
+    captured = capsys.readouterr()
+    return json.loads(captured.out.strip().splitlines()[-1]), captured.err
+
+
+def _keep_figures(study, monkeypatch) -> dict:
+    """Record every figure the study saves (by file name), still saving it."""
+    kept = {}
+    save = study._save
+
+    def keep(fig, path):
+        kept[path.name] = fig
+        save(fig, path)
+
+    monkeypatch.setattr(study, "_save", keep)
+    return kept
+
+
+def _as_on_a_terminal(monkeypatch) -> None:
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
+
+
+def _check_figures(kept: dict) -> None:
+    for name, fig in kept.items():
+        assert legends_clear(fig) == [], name
+        assert [p for p in (y_fits(ax) for ax in fig.axes) if p] == [], name
+
+
+def _bar_ends_at(err: str, runs: int) -> bool:
+    """Whether the bar's last state counts every run, 'N.0/N runs', and every state once it
+    started counts out of N (the bar's very first frame, before any count, shows 0.0/1)."""
+    states = re.findall(r"(\d+\.\d)/(\d+) runs", err)
+    return bool(states) and states[-1] == (f"{runs}.0", str(runs)) and \
+        all(t == str(runs) for n, t in states if n != "0.0")
 
 
 @pytest.mark.slow
-def test_paper_section4_short(tmp_path, capsys):
+def test_paper_section4_short(tmp_path, capsys, monkeypatch):
     study = _load("paper_section4")
+    kept = _keep_figures(study, monkeypatch)
+    _as_on_a_terminal(monkeypatch)
     returned = study.main(["--out", str(tmp_path), "--duration", "0.3"])
-    printed = _last_json(capsys)
+    printed, err = _outputs(capsys)
     assert printed == json.loads(json.dumps(returned))
     for key in ("study", "duration_s", "wall_time_s", "fig2", "ripple", "nonlinearity", "delay",
                 "gear", "variants", "claims", "files"):
@@ -49,13 +87,20 @@ def test_paper_section4_short(tmp_path, capsys):
     assert json.loads((tmp_path / "summary.json").read_text()) == printed
     header = (tmp_path / "table.csv").read_text().splitlines()[0]
     assert "max_abs_error_rad" in header and "sensor_induced_max_rad" in header
+    # the bar counted every run the study made, to the end
+    assert printed["runs"] == study.planned_runs()
+    assert _bar_ends_at(err, printed["runs"]), err[-300:]
+    assert sorted(kept) == sorted(n for n in printed["files"] if n.endswith(".png"))
+    _check_figures(kept)
 
 
 @pytest.mark.slow
-def test_reconfiguration_short(tmp_path, capsys):
+def test_reconfiguration_short(tmp_path, capsys, monkeypatch):
     study = _load("reconfiguration")
+    kept = _keep_figures(study, monkeypatch)
+    _as_on_a_terminal(monkeypatch)
     study.main(["--out", str(tmp_path), "--duration", "0.4"])
-    printed = _last_json(capsys)
+    printed, err = _outputs(capsys)
     for key in ("study", "duration_s", "payload", "configurations", "max_abs_error",
                 "predicted_bound", "change_vs_reference_max", "controllers_identical",
                 "claims", "files"):
@@ -69,3 +114,21 @@ def test_reconfiguration_short(tmp_path, capsys):
     for name in ("errors.png", "change.png", "table.csv", "table.md", "summary.json"):
         path = tmp_path / name
         assert path.is_file() and path.stat().st_size > 0, name
+    assert printed["runs"] == 14  # 7 configurations, 2 controllers
+    assert _bar_ends_at(err, printed["runs"]), err[-300:]
+    assert sorted(kept) == ["change.png", "errors.png"]
+    _check_figures(kept)
+
+
+def test_a_quiet_study_shows_no_bar(monkeypatch, capsys):
+    study = _load("reconfiguration")
+    _as_on_a_terminal(monkeypatch)
+    progress = study.Progress("reconfiguration", 3, quiet=True)
+    progress.tick(5, 10)
+    progress.finished()
+    progress.close()
+    assert capsys.readouterr().err == ""
+    shown = study.Progress("reconfiguration", 3)
+    shown.tick(5, 10)  # half of the first run
+    shown.close()
+    assert "0.5/3 runs" in capsys.readouterr().err
