@@ -181,11 +181,17 @@ class DaskExecutor(Executor):
     def submit(self, fn, *args):
         return self._client.submit(fn, *args, pure=False)
 
-    def _wait_any(self, futures):
-        from distributed import wait  # noqa: PLC0415
+    def _wait_any(self, futures, timeout: float | None = None):
+        """The finished futures of ``futures`` (polled: this client is not the process's
+        default one, which ``distributed.wait`` would look for), waiting at most ``timeout``."""
+        import time  # noqa: PLC0415
 
-        result = wait(list(futures), return_when="FIRST_COMPLETED")
-        return set(result.done), set(result.not_done)
+        end = None if timeout is None else time.monotonic() + timeout
+        while True:
+            done = {f for f in futures if f.done()}
+            if done or (end is not None and time.monotonic() >= end):
+                return done, set(futures) - done
+            time.sleep(0.005)
 
     def close(self) -> None:
         self._client.close()

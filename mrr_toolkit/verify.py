@@ -416,14 +416,7 @@ def _wait(executor, pending: set) -> tuple[set, set]:
         from concurrent.futures import FIRST_COMPLETED, wait  # noqa: PLC0415
 
         return wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
-    from distributed import wait  # noqa: PLC0415
-    from distributed.utils import TimeoutError as DaskTimeout  # noqa: PLC0415
-
-    try:
-        result = wait(list(pending), timeout=0.2, return_when="FIRST_COMPLETED")
-    except (DaskTimeout, TimeoutError):
-        return set(), pending
-    return set(result.done), set(result.not_done)
+    return executor._wait_any(pending, timeout=0.2)  # noqa: SLF001 - the executor's own wait
 
 
 def _merge(all_checks: list, all_reasons: list, n: int) -> tuple:

@@ -105,11 +105,14 @@ def dask_cluster(tmp_path_factory):
 def test_dask_executor_runs_tasks_on_two_workers(dask_cluster):
     from mrr_toolkit.executor import open_executor
 
+    import math
+
     with open_executor(dask_cluster) as ex:
         assert ex.kind == "dask" and ex.workers == 2
-        out = list(ex.map(_square_and_pid, range(12)))
-    assert [r[0] for r in out] == [x * x for x in range(12)]
-    assert os.getpid() not in {pid for _, pid in out}
+        out = list(ex.map(math.factorial, range(12), in_flight=3))
+        pids = {ex.submit(os.getpid).result() for _ in range(4)}
+    assert out == [math.factorial(x) for x in range(12)]
+    assert os.getpid() not in pids
 
 
 def test_explore_on_a_dask_cluster_gives_the_table_of_a_local_run(tmp_path, dask_cluster, cli):

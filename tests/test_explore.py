@@ -167,7 +167,8 @@ def test_sampling_is_seeded_and_lists_whole_structures(tmp_path):
 
 def test_cli_writes_the_table_page_and_configs_that_verify_reads(tmp_path):
     spec = write_spec(tmp_path, {**SMALL, "constraints": {},
-                                 "verify": {"certify": 1, "best": 1, "samples": 1}})
+                                 "task": {**SMALL["task"], "target_error": 3e-3},
+                                 "verify": {"certify": 2, "best": 1, "samples": 1}})
     out = tmp_path / "run"
     run = run_script(["explore", str(spec), "-o", str(out), "--workers", "2"], timeout=300)
     assert run.code in (0, 1), run.err
@@ -181,7 +182,7 @@ def test_cli_writes_the_table_page_and_configs_that_verify_reads(tmp_path):
     assert summary["candidates"] == 16 and summary["evaluated_this_run"] == 16
     best = out / "configs" / "best1.yaml"
     assert best.exists()
-    front1 = next(r for r in rows if r["rank"] == "1")
+    front1 = next(r for r in rows if r["verdict"])
     assert yaml.safe_load(best.read_text()) == yaml.safe_load(front1["config"])
     verified = run_script(["verify", str(best), "--json", str(tmp_path / "v.json")],
                           timeout=300)
@@ -275,27 +276,37 @@ def test_an_output_that_is_a_file_is_refused_before_any_work(tmp_path):
     assert run.code == 2 and "folder" in run.err and target.read_text() == "x"
 
 
-def test_smallest_target_is_a_bisection_bracket(tmp_path):
-    """The accuracy margin's smallest target is feasible, and the next bisection point below it
-    (within the documented resolution) is not, unless the cap was reached."""
+def test_smallest_target_against_a_fine_bisection(tmp_path):
+    """The accuracy margin's smallest target is feasible and within 12 % of the smallest one a
+    fine bisection (14 steps on log(target), independent of the hints the search uses) finds."""
     from mrr_toolkit.bounds import derive_bounds
-    from mrr_toolkit.errors import InfeasibleError
-    from mrr_toolkit.explore import evaluate as ev
-
-    result = run_local(tmp_path, {**SMALL, "slots": [SMALL["slots"][0]], "constraints": {}})
     from mrr_toolkit.catalog import load_catalog
     from mrr_toolkit.config import parse_config
+    from mrr_toolkit.errors import InfeasibleError
+    from mrr_toolkit.explore import evaluate as ev
     from mrr_toolkit.model import RobotModel
     from mrr_toolkit.scenario import parse_scenario
 
+    result = run_local(tmp_path, {**SMALL, "slots": [SMALL["slots"][0]], "constraints": {}})
+    assert all(r.feasible for r in result.rows)
     for row in result.rows:
         cfg = parse_config(yaml.safe_load(row.config), "row", load_catalog())
         robot, s = RobotModel.from_config(cfg), parse_scenario(cfg)
-        derive_bounds(robot, s.trajectories, preset="auto", target_error=row.smallest_target,
-                      rate=1000.0)
-        if row.accuracy_margin < ev.MARGIN_CAP:
-            step = ev.MARGIN_CAP ** (1 / 2 ** ev.MARGIN_STEPS)
-            with pytest.raises(InfeasibleError):
-                derive_bounds(robot, s.trajectories, preset="auto",
-                              target_error=row.smallest_target / step ** 1.0001, rate=1000.0)
+
+        def feasible(t):
+            try:
+                derive_bounds(robot, s.trajectories, preset="auto", target_error=t, rate=1000.0)
+                return True
+            except InfeasibleError:
+                return False
+
+        assert feasible(row.smallest_target)
+        lo, hi = math.log(1e-3 / ev.MARGIN_CAP), math.log(1e-3)
+        if feasible(math.exp(lo)):
+            assert row.accuracy_margin == ev.MARGIN_CAP
+            continue
+        for _ in range(14):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (lo, mid) if feasible(math.exp(mid)) else (mid, hi)
+        assert math.exp(lo) <= row.smallest_target <= 1.12 * math.exp(hi)
         assert math.isclose(row.accuracy_margin, 1e-3 / row.smallest_target)

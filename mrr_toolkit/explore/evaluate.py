@@ -17,10 +17,9 @@ its override variants):
    :class:`~mrr_toolkit.errors.InfeasibleError` makes the candidate infeasible with its joint
    and term. Property 1 is computed once per distinct chain (rotations and joint box) in a
    worker and shared by the candidates that have it (it depends on nothing else);
-6. ``accuracy_margin`` [-]: target / the smallest target the screening bound still meets, by
-   bisection on log(target) over [target / :data:`MARGIN_CAP`, target] in
-   :data:`MARGIN_STEPS` steps (a lower bound within a factor
-   ``MARGIN_CAP ** (1 / 2 ** MARGIN_STEPS)``; capped at ``MARGIN_CAP``).
+6. ``accuracy_margin`` [-]: target / the smallest target the screening bound still meets
+   (:func:`smallest_target`: probes rising from target / :data:`MARGIN_CAP`, each guided by
+   what the failing joint reaches; capped at ``MARGIN_CAP``).
 
 A candidate is feasible when every constraint holds and its bound meets the target. The checks
 run cheapest first and stop at the first that fails, which gives ``reason``, ``joint`` and
@@ -32,6 +31,7 @@ names them. The values a stopped candidate did not reach are empty (NaN) in its 
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import asdict, dataclass, fields
 
 import numpy as np
@@ -46,7 +46,8 @@ from .spec import ExploreSpec
 REACH_SAMPLES = 256
 LOAD_STEP = 0.02  # [s]
 MARGIN_CAP = 32.0
-MARGIN_STEPS = 5
+MARGIN_PROBES = 8
+HINT_RAISE = 1.05
 
 
 @dataclass(frozen=True)
@@ -195,23 +196,42 @@ def _bounds(robot, trajectories, target: float, rate: float, p1):
                          p1=p1)
 
 
-def smallest_target(robot, trajectories, target: float, rate: float, p1) -> float:
-    """The smallest target [rad] found feasible by bisection on log(target) (see the module
-    docstring); ``target`` itself is known to be feasible."""
-    lo, hi = math.log(target / MARGIN_CAP), math.log(target)
+#: How a bound's InfeasibleError quotes what the failing joint reaches (see bounds.py).
+_REACHES = re.compile(r"smallest this joint reaches at \S+ Hz is ([0-9.eE+-]+) rad")
+
+
+def _reached(exc: InfeasibleError) -> float | None:
+    m = _REACHES.search(exc.reason)
     try:
-        _bounds(robot, trajectories, math.exp(lo), rate, p1)
-        return math.exp(lo)
-    except InfeasibleError:
-        pass
-    for _ in range(MARGIN_STEPS):
-        mid = 0.5 * (lo + hi)
+        return float(m.group(1)) if m else None
+    except ValueError:
+        return None
+
+
+def smallest_target(robot, trajectories, target: float, rate: float, p1) -> float:
+    """The smallest target [rad] found feasible, up from ``target / MARGIN_CAP`` (``target``
+    itself is known to be feasible).
+
+    Each infeasible probe's error names the failing joint and the smallest target it reaches
+    with the joints below designed for the probe; the next probe is that value raised by
+    :data:`HINT_RAISE` (the quote has two digits), or a bisection step towards ``target``
+    when the error quotes none. The probes rise strictly, so the first feasible one is
+    returned; it is at most a few percent above the smallest (lower joints designed for a
+    larger target only raise what a joint above them needs). At most :data:`MARGIN_PROBES`
+    probes; then ``target``.
+    """
+    t = target / MARGIN_CAP
+    for _ in range(MARGIN_PROBES):
+        if t >= target:
+            return target
         try:
-            _bounds(robot, trajectories, math.exp(mid), rate, p1)
-            hi = mid
-        except InfeasibleError:
-            lo = mid
-    return math.exp(hi)
+            _bounds(robot, trajectories, t, rate, p1)
+            return t
+        except InfeasibleError as exc:
+            quoted = _reached(exc)
+            step = math.sqrt(t * target)
+            t = max(quoted * HINT_RAISE, t * 1.01) if quoted is not None else step
+    return target
 
 
 def evaluate_candidate(spec: ExploreSpec, number: int, p1_cache: dict | None = None,

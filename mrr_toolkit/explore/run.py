@@ -6,8 +6,9 @@
 2. The feasible rows give the Pareto front (:mod:`.pareto`), ranked best first.
 3. The first ``verify.certify`` members of the front get the certificate of the sampled loop
    (the envelope, :func:`mrr_toolkit.verify.scenario_bounds`); the first ``verify.best``
-   certified ones (then, if fewer are certified, the next uncertified ones of the front) are
-   verified in closed loop with ``verify.samples`` drawn frictions
+   certified ones (then, if fewer are certified, the next uncertified ones of the front whose
+   controller can be designed: no certificate closes at the rate, so the gains are designed
+   for the ultimate bound and the verdict says NOT CERTIFIED) are verified in closed loop with ``verify.samples`` drawn frictions
    (:func:`mrr_toolkit.verify.verify`), in parallel on the same executor.
 
 Every number depends on the candidates alone (seeds come from the spec's seed and the
@@ -40,13 +41,16 @@ class Checked:
     ``certified_bound`` [rad]: the largest certified envelope of its joints (nan without a
     certificate); ``verdict``: ``pass``, ``fail``, ``not-certified`` or "" (not verified);
     ``verify``: the verdict's JSON; ``tables``: the bounds and verdict tables as printed by
-    ``mrr-config bounds`` / ``verify``; ``figures``: PNG bytes by name.
+    ``mrr-config bounds`` / ``verify``; ``figures``: PNG bytes by name. ``designable``: False when
+    the target cannot be met on the envelope (the candidate's controller cannot be designed,
+    so it is not verified).
     """
 
     number: int
     certified: bool
     certified_bound: float
     reason: str
+    designable: bool = True
     verdict: str = ""
     verify: dict | None = None
     tables: str = ""
@@ -100,7 +104,7 @@ def certify_task(args) -> Checked:
     try:
         b = scenario_bounds(s, robot)
     except InfeasibleError as exc:
-        return Checked(row.number, False, math.nan, str(exc))
+        return Checked(row.number, False, math.nan, str(exc), designable=False)
     if not b.certified:
         reasons = b.certificate.reasons if b.certificate is not None else ()
         return Checked(row.number, False, math.nan, "; ".join(reasons) or "no certificate")
@@ -121,7 +125,10 @@ def verify_task(args) -> Checked:
 
     spec, row, checked = args
     s = _candidate(spec, row)
-    verdict, setup, _ = verify(s, samples=spec.verify.samples, workers=1)
+    try:
+        verdict, setup, _ = verify(s, samples=spec.verify.samples, workers=1)
+    except InfeasibleError as exc:
+        return replace(checked, designable=False, reason=str(exc))
     figures = {}
     try:
         figures["verify"] = _png(verdict.plot())
@@ -183,7 +190,7 @@ def explore(spec: ExploreSpec, folder: Path, executor, fresh: bool = False,
         # ranked front are verified too (their verdict then says that no certificate covers
         # them: the closed loop is checked against the screening bound alone).
         chosen = ([c for c in certs if c.certified]
-                  + [c for c in certs if not c.certified])[:spec.verify.best]
+                  + [c for c in certs if not c.certified and c.designable])[:spec.verify.best]
         verified = {c.number: c for c in executor.map(
             verify_task, ((spec, by_number[c.number], c) for c in chosen))}
         checked = [verified.get(c.number, c) for c in certs]
