@@ -87,6 +87,8 @@ MAX_PASSES = 40
 DIVERGED = 1.0
 #: Longest reversal window [samples] whose pulses are placed one by one (longer: every sample).
 MAX_PULSE_WINDOW = 256
+#: Values [-] the worst placement of pulses forms at a time (about 32 MB).
+PULSE_CHUNK = 2 ** 22
 #: The simulated sensor noise is a standard Gaussian clipped at this many sigmas.
 NOISE_SIGMAS = 3.0
 _NL_SLOPE = 1.5 * math.sqrt(3.0)  # max |N(x)| / |x| of the cubic nonlinearity, times nl FS
@@ -301,12 +303,15 @@ def _worst_pulses(P: np.ndarray, heads: np.ndarray, tails: np.ndarray, n_p: int,
     n_p = min(n_p, Lw)
     out = np.empty((span, C))
     near = min(span, H + Lw)
-    t = np.arange(near)[:, None]
-    lag = t - np.arange(Lw)[None, :]                            # (near, Lw)
-    G = np.concatenate([heads, tails[None, :]])[np.clip(lag, 0, H)]  # (near, Lw, C)
-    vals = np.where((lag >= min_lag)[..., None], P[None, :, None] * G, 0.0)
-    vals.sort(axis=1)
-    out[:near] = vals[:, Lw - n_p:, :].sum(axis=1)
+    padded = np.concatenate([heads, tails[None, :]])
+    rows = max(1, PULSE_CHUNK // max(1, Lw * C))
+    for t0 in range(0, near, rows):
+        t = np.arange(t0, min(near, t0 + rows))[:, None]
+        lag = t - np.arange(Lw)[None, :]                        # (rows, Lw)
+        vals = np.where((lag >= min_lag)[..., None],
+                        P[None, :, None] * padded[np.clip(lag, 0, H)], 0.0)
+        vals.sort(axis=1)
+        out[t0:t0 + t.shape[0]] = vals[:, Lw - n_p:, :].sum(axis=1)
     out[near:] = n_p * float(P.max()) * tails[None, :]
     return out
 

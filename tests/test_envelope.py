@@ -61,12 +61,17 @@ def test_the_response_integrates_a_held_acceleration_exactly():
     assert out[1][0, 1] == pytest.approx(h) and out[1][-1, -1] == pytest.approx(h)
 
 
-@pytest.mark.parametrize("n_p,min_lag", [(1, 0), (2, 0), (3, 1)])
-def test_worst_placement_of_pulses_is_the_brute_force_maximum(n_p, min_lag):
+@pytest.mark.parametrize("n_p,min_lag,chunk", [(1, 0, 2 ** 22), (2, 0, 2 ** 22), (3, 1, 2 ** 22),
+                                               (2, 1, 25)])
+def test_worst_placement_of_pulses_is_the_brute_force_maximum(n_p, min_lag, chunk, monkeypatch):
     """At every output sample, the bound on n_p pulses placed anywhere in the window equals the
-    largest response over every choice of n_p window samples (the kernel is non-negative)."""
+    largest response over every choice of n_p window samples (the kernel is non-negative),
+    whether the values are formed at once or a few rows at a time."""
     import itertools
 
+    import mrr_toolkit.envelope as envelope
+
+    monkeypatch.setattr(envelope, "PULSE_CHUNK", chunk)
     rng = np.random.default_rng(3)
     Lw, H, C, span = 6, 9, 2, 20
     P = rng.uniform(0.2, 2.0, Lw)
