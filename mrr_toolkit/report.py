@@ -367,7 +367,7 @@ def make_figures(setup, run, verdict: dict, sweep: dict | None, series) -> tuple
                                 "Motor torques (motor side)", "tau [N m]", "motor")),
         Figure("sensor_torques", "verification", "Sensor torques",
                "True joint-sensor torques tau_s,i; right: each sensor's peak |tau_s| against "
-               "its full scale (red line: 100 %)"
+               "its full scale FS (red line: 100 %)"
                + ("; below: the reading's error, measured - true, with the bound d on it "
                   "(dotted; nonlinearity, ripple, noise and resolution; a delay adds to it "
                   "where the torque changes)" if _reading_error(run) else

@@ -454,7 +454,7 @@ def draw_sensors(fig, t, tau_s, tau_s_meas, names, full_scale=None, error_bound=
             label.set_color(color(i))
         side.set_xlim(0, max(140.0, 1.15 * float(np.nanmax(use)) if np.isfinite(use).any()
                              else 140.0))
-        side.set_xlabel("peak |tau_s| / full scale [%]")
+        side.set_xlabel("peak |tau_s| / FS [%]")
         side.set_title("sensor range used", loc="left")
         side.grid(axis="y", visible=False)
     if error:

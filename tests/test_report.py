@@ -691,7 +691,7 @@ def test_sensor_panel_shows_full_scale_and_leaves_out_a_flat_error():
     ideal = Figure(layout="constrained")
     rf.draw_sensors(ideal, t, tau, tau.copy(), ["a", "b"], full_scale, [0.0, 0.0])
     assert not any("measured" in ax.get_ylabel() for ax in ideal.axes)  # no flat zero line
-    (bars,) = [ax for ax in ideal.axes if "full scale" in ax.get_xlabel()]
+    (bars,) = [ax for ax in ideal.axes if "FS [%]" in ax.get_xlabel()]
     widths = [p.get_width() for p in sorted(bars.patches, key=lambda p: -p.get_y())]
     assert widths == pytest.approx([100 * 120 / 200, 100 * 6 / 30], rel=1e-6)  # peak / FS
     assert bars.get_xlim()[1] >= 100  # the full scale itself is in view
