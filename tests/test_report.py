@@ -5,9 +5,12 @@ and ``mrr-config verify --json`` write for the same robot; every number shown in
 cell names its JSON path in ``data-key``) against ``report.json``; the Markdown against the HTML;
 the reconfiguration section against ``mrr-config bounds`` of the reconfigured robot itself.
 
-Runs are kept short (a 1-2 s scenario) so that the whole file takes well under a minute. The browser
-test (``@pytest.mark.browser``) opens the page in headless Chromium; without Playwright or Chromium
-it is skipped, unless ``MRR_REQUIRE_BROWSER=1``, which turns the skip into a failure.
+Runs are kept short (a 1-2 s scenario) so that the whole file takes well under a minute. The figures
+are checked as drawn: y-limits against the data they show, legends against the curves, joint names
+against each other. The browser tests (``@pytest.mark.browser``) open the pages in headless Chromium
+at 1280 px (nothing may reach past the right edge, no table be wider than its container); without
+Playwright or Chromium they are skipped, unless ``MRR_REQUIRE_BROWSER=1``, which turns the skip into
+a failure.
 """
 
 from __future__ import annotations
