@@ -340,12 +340,13 @@ def _sample_worker(args):
     """One task's share of the drawn samples: the worker rebuilds the setup once per
     configuration from the bounds the parent derived (the certificate is not derived again;
     it is kept in the worker for the next task of the same run), then runs every seed."""
+    from .assemble import robot_model_fast  # noqa: PLC0415
     from .executor import worker_cache  # noqa: PLC0415
 
     token, scenario, bounds, seeds, plant, worker = args
 
     def make() -> Setup:
-        robot = RobotModel.from_config(scenario.config)
+        robot = robot_model_fast(scenario.config)  # the same model, without xacro
         return Setup(scenario, robot, bounds,
                      DistributedController.design(robot.modules, bounds, scenario.variant),
                      scenario_friction(scenario, robot), _sensor_models(scenario, robot), plant)
