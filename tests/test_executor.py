@@ -148,3 +148,16 @@ def test_verify_cli_takes_a_scheduler(tmp_path, dask_cluster, cli):
     assert run.code == 0, run.err
     ja, jb = json.loads(a.read_text()), json.loads(b.read_text())
     assert ja["joints"] == jb["joints"] and ja["verdict"] == jb["verdict"] == "pass"
+
+
+def test_report_takes_a_scheduler(tmp_path, dask_cluster, cli):
+    import json
+
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert cli(["report", "--duration", "1", "--samples", "2", "-o", str(a)]).code == 0
+    run = cli(["report", "--duration", "1", "--samples", "2", "-o", str(b),
+               "--scheduler", dask_cluster])
+    assert run.code == 0, run.err
+    ja = json.loads((a / "report.json").read_text())
+    jb = json.loads((b / "report.json").read_text())
+    assert ja["verify"]["joints"] == jb["verify"]["joints"] and jb["verify"]["samples"] == 2
