@@ -170,9 +170,10 @@ def build_parser() -> argparse.ArgumentParser:
                                    "torques, mass and reach, keep the Pareto front of accuracy "
                                    "margin, mass, sensor margin and module count, certify the "
                                    "front's best and verify the best K in closed loop. Writes "
-                                   "DIR/candidates.csv and DIR/explore.html. Exit 0 when the "
-                                   "best K verified, 1 when one failed, 2 bad input, 130 "
-                                   "interrupted (a re-run resumes).",
+                                   "DIR/candidates.csv and DIR/explore.html. Exit 0 done "
+                                   "(each verdict, pass or not certified, is in the table), 1 "
+                                   "when one of the best K failed its verification, 2 bad "
+                                   "input, 130 interrupted (a re-run resumes).",
                        epilog=EXIT_CODES_HELP)
     from mrr_toolkit.cli_args import add_explore_arguments
 
