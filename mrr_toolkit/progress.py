@@ -18,22 +18,26 @@ class Bar:
     ``per`` (e.g. the control samples of one run, to count runs)."""
 
     def __init__(self, desc: str, per: float = 1.0, bar_format: str | None = RUNS_FORMAT):
-        from tqdm import tqdm  # noqa: PLC0415
-
         self.per = per
-        self._bar = tqdm(total=1, desc=desc, file=sys.stderr, leave=False, dynamic_ncols=True,
-                         bar_format=bar_format)
+        self._desc, self._format = desc, bar_format
+        self._bar = None  # drawn at the first count, so that its first frame has the total
 
     def update_to(self, done: float, total: float) -> None:
         """Show ``done`` of ``total`` (in the caller's units; the total may change)."""
         total = total / self.per
+        if self._bar is None:
+            from tqdm import tqdm  # noqa: PLC0415
+
+            self._bar = tqdm(total=total, desc=self._desc, file=sys.stderr, leave=False,
+                             dynamic_ncols=True, bar_format=self._format)
         if self._bar.total != total:
             self._bar.total = total
         self._bar.n = min(done / self.per, total)
         self._bar.refresh()
 
     def close(self) -> None:
-        self._bar.close()
+        if self._bar is not None:
+            self._bar.close()
 
 
 def runs_bar(desc: str, steps_per_run: int, quiet: bool = False,
