@@ -194,7 +194,7 @@ def parse_config(data: Mapping, source: str, catalog: Catalog) -> RobotConfig:
 
 def check_module_count(modules: int, joints: int, source, field: str) -> None:
     """Refuse more modules than :attr:`~mrr_toolkit.limits.Limits.max_modules` (a design limit:
-    the bounds grow as n^3.3 in the joint modules), with the cost they would have."""
+    the bounds grow as up to n^3 in the joint modules), with the cost they would have."""
     limit = current().max_modules
     if modules > limit:
         seconds, memory = bounds_cost(joints)

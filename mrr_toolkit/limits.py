@@ -11,9 +11,11 @@ checked against these before any computation. Two kinds:
   ``--max-steps``). :func:`current` gives the limits in force; :func:`using` sets them for a block
   (the CLI does this once per command).
 
-Costs measured on the project's machine (2 cores): the bounds grow as n^3.3 in the number of
-joint modules n (pairs and triples of joints; 49 modules took 4.6 min and 7.1 GB), a simulated
-control sample records about :data:`BYTES_PER_STEP_JOINT` bytes per joint.
+Costs measured on the project's machine (2 cores): the bounds grow as at most n^3 in the number
+of joint modules n (one interval product per sub-box of each triple of joints; 48 joint modules
+took 3.2 s and about 80 MB), the certified envelope faster (each joint's sensor term reads the
+envelopes of all the others, in every pass of its fixed point), and a simulated control sample
+records about :data:`BYTES_PER_STEP_JOINT` bytes per joint.
 """
 
 from __future__ import annotations
@@ -56,8 +58,8 @@ RUN_BYTES_MAX = 512 << 20       # arrays the viewer reads from a run file, decom
 
 #: Recorded arrays, references and noise of a simulation, per control sample and joint [bytes].
 BYTES_PER_STEP_JOINT = 200
-#: Seconds and bytes of ``bounds`` for the 49-module robot that cost 4.6 min and 7.1 GB.
-_BOUNDS_REF = (49, 279.0, 7.1e9)
+#: Joint modules, seconds and bytes of the screening bounds of a 48-joint arm (measured).
+_BOUNDS_REF = (48, 3.2, 8.0e7)
 
 
 @dataclass(frozen=True)
@@ -93,10 +95,10 @@ def using(**changes) -> Iterator[Limits]:
 
 
 def bounds_cost(joints: int) -> tuple[float, float]:
-    """Estimated (time [s], memory [bytes]) of ``bounds`` for ``joints`` joint modules (n^3.3
-    from the measured 49-module robot)."""
+    """Estimated (time [s], memory [bytes]) of ``bounds`` for ``joints`` joint modules (n^3, an
+    upper growth, from the measured 48-joint arm)."""
     n, seconds, memory = _BOUNDS_REF
-    scale = (max(joints, 1) / n) ** 3.3
+    scale = (max(joints, 1) / n) ** 3
     return seconds * scale, memory * scale
 
 
