@@ -11,9 +11,12 @@
    to both.
 
 Prints a table and, as its last line, JSON: {"help_ratio", "help_s", "python_s",
-"import_ratio", "samples", "speedup_samples", "speedup_total", "cpu_count",
-"load_average_1min", ...}: a load above the core count (other work on the machine) makes the
-2-worker figure meaningless, so it is printed beside it.
+"import_ratio", "samples", "speedup_samples", "speedup_total", "cores_received_2_workers",
+"cpu_count", "load_average_1min", "sched_autogroup", ...}: a load above the core count (other
+work on the machine) makes the 2-worker figure meaningless, so it is printed beside it, with
+the cores the two workers actually received (CPU seconds per wall second: 2 on an idle
+2-core machine; about 1 when other sessions take the rest, where Linux shares the CPU per
+session).
 """
 
 from __future__ import annotations
@@ -76,15 +79,22 @@ def samples_speedup(samples: int, duration: float | None, rounds: int) -> dict:
     setup = prepare(s)
     seeds = [s.seed * 100003 + k + 1 for k in range(samples)]
 
+    received = []  # cores the 2-worker runs got: CPU seconds of the workers per wall second
+
     def one() -> float:
         t0 = time.perf_counter()
         _run_samples(setup, seeds)
         return time.perf_counter() - t0
 
     def two() -> float:
+        c0 = os.times()
         t0 = time.perf_counter()
         _samples_in_parallel(setup, seeds, 2, "pinocchio", None)
-        return time.perf_counter() - t0
+        wall = time.perf_counter() - t0
+        c1 = os.times()
+        cpu = (c1.children_user - c0.children_user) + (c1.children_system - c0.children_system)
+        received.append(cpu / wall)
+        return wall
 
     ratios, t1s, t2s = [], [], []
     for k in range(rounds):
@@ -99,7 +109,17 @@ def samples_speedup(samples: int, duration: float | None, rounds: int) -> dict:
     return {"samples": samples, "duration_s": s.duration, "verify_0_s": serial,
             "samples_1_worker_s": t1, "samples_2_workers_s": t2,
             "speedup_samples": statistics.median(ratios),
-            "speedup_total": (serial + t1) / (serial + t2)}
+            "speedup_total": (serial + t1) / (serial + t2),
+            "cores_received_2_workers": statistics.median(received)}
+
+
+def _autogroup() -> bool | None:
+    """Whether Linux shares the CPU per session (autogroup): then work of other sessions holds
+    this one's workers to this session's share, however many there are."""
+    try:
+        return Path("/proc/sys/kernel/sched_autogroup_enabled").read_text().strip() == "1"
+    except OSError:
+        return None
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -120,7 +140,8 @@ def main(argv: list[str] | None = None) -> int:
     scaling = samples_speedup(args.samples, args.duration, args.repeat)
     result = {"help_ratio": help_ratio, "help_s": help_s, "python_s": python_s,
               "import_ratio": import_ratio, "import_s": import_s, **scaling,
-              "cpu_count": os.cpu_count(), "load_average_1min": os.getloadavg()[0]}
+              "cpu_count": os.cpu_count(), "load_average_1min": os.getloadavg()[0],
+              "sched_autogroup": _autogroup()}
     print(f"mrr-config --help   {help_s * 1e3:7.1f} ms = {help_ratio:.2f} x python -c pass "
           f"({python_s * 1e3:.1f} ms; target <= 5)")
     print(f"import mrr_toolkit  {import_s * 1e3:7.1f} ms = {import_ratio:.2f} x python -c pass")
@@ -128,7 +149,9 @@ def main(argv: list[str] | None = None) -> int:
           f"{args.samples} samples on 1 worker {scaling['samples_1_worker_s']:.2f} s, on 2 "
           f"{scaling['samples_2_workers_s']:.2f} s: samples x{scaling['speedup_samples']:.2f} "
           f"(target >= 1.8), whole command x{scaling['speedup_total']:.2f} "
-          f"(load average {result['load_average_1min']:.1f} on {os.cpu_count()} cores)")
+          f"(load average {result['load_average_1min']:.1f} on {os.cpu_count()} cores; the 2 "
+          f"workers received {scaling['cores_received_2_workers']:.2f} cores"
+          f"{', CPU shared per session (autogroup)' if result['sched_autogroup'] else ''})")
     print(json.dumps(result))
     return 0
 
