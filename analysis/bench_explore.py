@@ -10,7 +10,8 @@
    algorithm, measured in this run.
 
 Prints a table and, as its last line, JSON: {"spec", "candidates", "workers",
-"candidates_per_s", "wall_s", "feasible", "single_worker_candidates_per_s",
+"candidates_per_s", "wall_s", "feasible", "cores_received" (CPU seconds of the workers per
+wall second: below the workers when other work shares the machine), "single_worker_candidates_per_s",
 "parallel_speedup", "bounds": {...} or null, "cpu_count", "load_average_1min"}.
 """
 
@@ -46,12 +47,16 @@ def screening_rate(path: Path, samples: int, workers: int, seed: int = 1) -> dic
     spec = _spec(path, samples, seed)
     with tempfile.TemporaryDirectory(prefix="mrr-bench-explore-") as tmp, \
             LocalExecutor(workers) as ex:
+        c0 = os.times()
         t0 = time.perf_counter()
         result = explore(spec, Path(tmp), ex)
         wall = time.perf_counter() - t0
+    c1 = os.times()  # the pool has ended: its workers' CPU time is counted
+    cpu = (c1.children_user - c0.children_user) + (c1.children_system - c0.children_system)
     n = len(result.rows)
     return {"candidates": n, "workers": workers, "wall_s": wall,
-            "candidates_per_s": n / wall, "feasible": sum(r.feasible for r in result.rows)}
+            "candidates_per_s": n / wall, "feasible": sum(r.feasible for r in result.rows),
+            "cores_received": cpu / wall}
 
 
 def bounds_times() -> dict | None:
@@ -89,7 +94,8 @@ def main(argv: list[str] | None = None) -> int:
               "load_average_1min": os.getloadavg()[0]}
     print(f"explore {path.name}: {many['candidates']} candidates in {many['wall_s']:.1f} s on "
           f"{many['workers']} workers = {many['candidates_per_s']:.1f} candidates/s "
-          f"({many['feasible']} feasible)")
+          f"({many['feasible']} feasible; the workers received {many['cores_received']:.2f} "
+          "cores)")
     if single:
         print(f"  one worker: {single['candidates_per_s']:.1f} candidates/s; parallel speed-up "
               f"x{result['parallel_speedup']:.2f}")
