@@ -191,8 +191,10 @@ def test_cli_writes_the_table_page_and_configs_that_verify_reads(tmp_path):
 
 
 def test_a_killed_exploration_resumes_without_repeating_finished_candidates(tmp_path):
+    # 24 candidates in 12 structures; a 12 s task keeps each candidate busy for a while
     data = {**SMALL, "slots": [SMALL["slots"][0], {**SMALL["slots"][1], "types": [
-        "act_large", "act_medium", "act_small"], "mounts": [{}]}]}  # 12 candidates, 6 structures
+        "act_large", "act_medium", "act_small"]}],
+        "task": {**SMALL["task"], "duration": 12.0}}
     spec = write_spec(tmp_path, data)
     out = tmp_path / "run"
     proc = subprocess.Popen([mrr_config_exe(), "explore", str(spec), "-o", str(out),
@@ -212,14 +214,14 @@ def test_a_killed_exploration_resumes_without_repeating_finished_candidates(tmp_
         proc.wait()
     assert not (out / "candidates.csv").exists()  # nothing final from the killed run
     finished = len(read_table_lines(journal))
-    assert 4 <= finished < 12
+    assert 4 <= finished < 24
     run = run_script(["explore", str(spec), "-o", str(out), "--workers", "1"], timeout=300)
     assert run.code == 0, run.err
     assert f"resuming: {finished} finished candidates" in run.err
     summary = json.loads((out / "explore.json").read_text())
-    assert summary["evaluated_this_run"] == 12 - finished and summary["resumed"] == finished
+    assert summary["evaluated_this_run"] == 24 - finished and summary["resumed"] == finished
     numbers = [int(r["number"]) for r in read_table_lines(journal)]
-    assert sorted(numbers) == sorted(set(numbers)) and len(numbers) == 12
+    assert sorted(numbers) == sorted(set(numbers)) and len(numbers) == 24
     fresh = tmp_path / "fresh"
     assert run_script(["explore", str(spec), "-o", str(fresh), "--workers", "2"],
                       timeout=300).code == 0
