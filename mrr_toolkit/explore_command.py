@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 
@@ -65,8 +66,11 @@ def summary_text(result, folder: Path) -> str:
              f"candidates/s on {result.workers} workers), {result.resumed} from the journal"]
     for k, c in enumerate(x for x in result.checked if x.verdict):
         r = by_number[c.number]
-        lines.append(f"  best {k + 1}: {r.id} {r.types} gears {r.overrides} mass {r.mass:.2f} "
-                     f"kg, accuracy margin {r.accuracy_margin:.2f}, certified bound "
-                     f"{c.certified_bound:.3g} rad: {c.verdict}")
+        bound = (f"certified bound {c.certified_bound:.3g} rad" if c.certified
+                 else "no certificate")
+        worst = max(j["max_abs_error"] for j in c.verify["joints"]) if c.verify else math.nan
+        lines.append(f"  best {k + 1}: {r.id} {r.types} (overrides {r.overrides}) mass "
+                     f"{r.mass:.2f} kg, accuracy margin {r.accuracy_margin:.2f}, {bound}; "
+                     f"closed loop max|e| {worst:.3g} rad: {c.verdict}")
     lines.append(f"explore: {folder / 'explore.html'} (and candidates.csv, explore.json)")
     return "\n".join(lines) + "\n"
