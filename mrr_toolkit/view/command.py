@@ -52,10 +52,10 @@ def view_command(config: str | None, catalog: str | None, run: str | None, expor
                     print(f"wrote {export}")
                 return 0
             url = vis.url()
-            print(f"viewer of {robot.name} at {url} (Ctrl-C to stop)", flush=True)
-            if not no_open and _has_display():
-                webbrowser.open(url, new=2)
-            try:
+            try:  # from the line that names the URL on: a Ctrl-C right after it stops cleanly
+                print(f"viewer of {robot.name} at {url} (Ctrl-C to stop)", flush=True)
+                if not no_open and _has_display():
+                    webbrowser.open(url, new=2)
                 while True:
                     time.sleep(0.2)
             except KeyboardInterrupt:
