@@ -143,7 +143,8 @@ def page_html(result, front_png: bytes) -> str:
            f"<p><b>Method:</b> {e(result.method)}: {e(result.why)}.</p>",
            f"<p>{s['candidates']} candidates ({s['feasible']} feasible) of a space of "
            f"{s['space']}; evaluated in this run: {s['evaluated_this_run']}, from the journal: "
-           f"{s['resumed']}; on {e(result.executor)} with {result.workers} workers; screening "
+           f"{s['resumed']}; on {result.workers} "
+           f"{'local processes' if result.executor == 'local' else 'Dask worker threads'}; screening "
            f"{result.screening_s:.1f} s, in all {result.wall_time_s:.1f} s. Task: target "
            f"{result.spec.task.target_error:g} rad at {result.spec.task.rate:g} Hz over "
            f"{result.spec.task.duration:g} s. Infeasible by term: "
