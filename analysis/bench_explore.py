@@ -11,7 +11,8 @@
 
 Prints a table and, as its last line, JSON: {"spec", "candidates", "workers",
 "candidates_per_s", "wall_s", "feasible", "cores_received" (CPU seconds of the workers per
-wall second: below the workers when other work shares the machine), "single_worker_candidates_per_s",
+wall second: below the workers when other work shares the machine),
+"single_worker_candidates_per_s",
 "parallel_speedup", "bounds": {...} or null, "cpu_count", "load_average_1min"}.
 """
 

@@ -8,8 +8,9 @@
    (the envelope, :func:`mrr_toolkit.verify.scenario_bounds`); the first ``verify.best``
    certified ones (then, if fewer are certified, the next uncertified ones of the front whose
    controller can be designed: no certificate closes at the rate, so the gains are designed
-   for the ultimate bound and the verdict says NOT CERTIFIED) are verified in closed loop with ``verify.samples`` drawn frictions
-   (:func:`mrr_toolkit.verify.verify`), in parallel on the same executor.
+   for the ultimate bound and the verdict says NOT CERTIFIED) are verified in closed loop
+   with ``verify.samples`` drawn frictions (:func:`mrr_toolkit.verify.verify`), in parallel
+   on the same executor.
 
 Every number depends on the candidates alone (seeds come from the spec's seed and the
 candidate's number), never on the number of workers or the order in which they finish: the
