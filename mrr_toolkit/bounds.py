@@ -386,7 +386,7 @@ def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
                         f"better sensor or lower friction" if best is not None else
                         "; no target up to 1 rad is reachable: the module cannot be controlled "
                         "at this rate")
-                raise InfeasibleError(names[i], why[0], why[1] + hint)
+                raise InfeasibleError(names[i], why[0], why[1] + hint, smallest=best)
         lam = gains.lam
         # Ultimate bound (the epsilons alone, not the weights, enter c).
         chs0, _ = channels_for(ref.qd_max)
@@ -540,7 +540,8 @@ def _unreachable(joint: str, rate: float, target: float, reach: float) -> Infeas
         hint = (f"no certificate covers this robot at {rate:g} Hz even at lambda = "
                 f"{lambda_ceiling(rate):g} 1/s")
     return InfeasibleError(joint, "envelope", f"no lambda up to the ceiling keeps its certified "
-                                              f"envelope within {target:g} rad; {hint}")
+                                              f"envelope within {target:g} rad; {hint}",
+                           smallest=_round_up(reach) if math.isfinite(reach) else None)
 
 
 def _round_up(v: float) -> float:

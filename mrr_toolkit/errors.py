@@ -102,14 +102,18 @@ class UrdfMismatchError(InputFileError):
 
 
 class InfeasibleError(MRRError, ValueError):
-    """A requested design target cannot be met (names the joint and the term that prevent it)."""
+    """A requested design target cannot be met (names the joint and the term that prevent it).
 
-    def __init__(self, joint: str, term: str, reason: str):
+    ``smallest`` [rad]: the smallest target that can be met, where the design found it (None
+    when none is, or it was not sought)."""
+
+    def __init__(self, joint: str, term: str, reason: str, smallest: float | None = None):
         self.joint = joint
         self.term = term
         self.reason = reason
+        self.smallest = smallest
         super().__init__(f"joint {cut(joint, FIELD_CHARS)}: {cut(term, FIELD_CHARS)}: "
                          f"{cut(reason, REASON_CHARS)}")
 
     def __reduce__(self):
-        return type(self), (self.joint, self.term, self.reason)
+        return type(self), (self.joint, self.term, self.reason, self.smallest)

@@ -117,6 +117,10 @@ def test_unreachable_target_names_the_joint_and_term():
     # The message says what is reachable, and that value is.
     quoted = float(str(info.value).split("reaches at 1000 Hz is ")[1].split(" rad")[0])
     assert quoted > 1e-6
+    assert info.value.smallest == quoted  # the same number, for programs
+    import pickle
+
+    assert pickle.loads(pickle.dumps(info.value)).smallest == quoted
     try:  # j1 reaches it (a joint above may need more: it says so in its turn)
         derive_bounds(model, preset="auto", target_error=quoted)
     except InfeasibleError as exc:
