@@ -31,7 +31,6 @@ names them. The values a stopped candidate did not reach are empty (NaN) in its 
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import asdict, dataclass, fields
 
 import numpy as np
@@ -196,26 +195,14 @@ def _bounds(robot, trajectories, target: float, rate: float, p1):
                          p1=p1)
 
 
-#: How a bound's InfeasibleError quotes what the failing joint reaches (see bounds.py).
-_REACHES = re.compile(r"smallest this joint reaches at \S+ Hz is ([0-9.eE+-]+) rad")
-
-
-def _reached(exc: InfeasibleError) -> float | None:
-    m = _REACHES.search(exc.reason)
-    try:
-        return float(m.group(1)) if m else None
-    except ValueError:
-        return None
-
-
 def smallest_target(robot, trajectories, target: float, rate: float, p1) -> float:
     """The smallest target [rad] found feasible, up from ``target / MARGIN_CAP`` (``target``
     itself is known to be feasible).
 
-    Each infeasible probe's error names the failing joint and the smallest target it reaches
-    with the joints below designed for the probe; the next probe is that value raised by
-    :data:`HINT_RAISE` (the quote has two digits), or a bisection step towards ``target``
-    when the error quotes none. The probes rise strictly, so the first feasible one is
+    Each infeasible probe's error names the failing joint and carries the smallest target it
+    reaches with the joints below designed for the probe (``InfeasibleError.smallest``); the
+    next probe is that value raised by :data:`HINT_RAISE` (it has two significant digits), or
+    a bisection step towards ``target`` when the error carries none. The probes rise strictly, so the first feasible one is
     returned; it is at most a few percent above the smallest (lower joints designed for a
     larger target only raise what a joint above them needs). At most :data:`MARGIN_PROBES`
     probes; then ``target``.
@@ -228,9 +215,9 @@ def smallest_target(robot, trajectories, target: float, rate: float, p1) -> floa
             _bounds(robot, trajectories, t, rate, p1)
             return t
         except InfeasibleError as exc:
-            quoted = _reached(exc)
+            hint = exc.smallest
             step = math.sqrt(t * target)
-            t = max(quoted * HINT_RAISE, t * 1.01) if quoted is not None else step
+            t = max(hint * HINT_RAISE, t * 1.01) if hint is not None else step
     return target
 
 
