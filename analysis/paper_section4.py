@@ -47,7 +47,7 @@ from PIL import Image  # noqa: E402
 
 from mrr_toolkit.catalog import load_catalog  # noqa: E402
 from mrr_toolkit.config import parse_config  # noqa: E402
-from mrr_toolkit.progress import Bar  # noqa: E402
+from mrr_toolkit.progress import StudyProgress as Progress  # noqa: E402
 from mrr_toolkit.resources import robots_dir  # noqa: E402
 from mrr_toolkit.scenario import parse_scenario  # noqa: E402
 from mrr_toolkit.verify import check_run, prepare  # noqa: E402
@@ -81,32 +81,6 @@ def planned_runs() -> int:
     ratios (ideal and nonlinear sensor, two ways)."""
     return (len(VARIANTS) + 3 + (len(RIPPLES) - 1) + 1 + (len(NONLINEARITIES) - 1)
             + (len(DELAYS_MS) - 1) + 2 * 2 * len(GEARS))
-
-
-class Progress:
-    """One bar on stderr counting the study's runs to the end, with an ETA (on a terminal, unless
-    ``quiet``); within a run it moves with the simulated control samples."""
-
-    def __init__(self, desc: str, total: int, quiet: bool = False):
-        self.total, self.done, self.shown = total, 0, None
-        self.bar = None if quiet or not sys.stderr.isatty() else Bar(desc)
-        self.tick(0, 1)
-
-    def tick(self, k: int, steps: int) -> None:
-        """``k`` of the current run's ``steps`` control samples are simulated (the bar is
-        redrawn when the count it shows, in tenths of a run, changes)."""
-        count = round(self.done + min(k, steps) / max(steps, 1), 1)
-        if self.bar is not None and count != self.shown:
-            self.shown = count
-            self.bar.update_to(count, self.total)
-
-    def finished(self) -> None:
-        self.done += 1
-        self.tick(0, 1)
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
 
 
 class Runner:

@@ -47,3 +47,29 @@ def runs_bar(desc: str, steps_per_run: int, quiet: bool = False,
     if quiet or not (force or sys.stderr.isatty()):
         return None
     return Bar(desc, float(steps_per_run))
+
+
+class StudyProgress:
+    """One bar on stderr counting a study's ``total`` runs to the end, with an ETA (on a
+    terminal, unless ``quiet``); within a run it moves with the simulated control samples."""
+
+    def __init__(self, desc: str, total: int, quiet: bool = False):
+        self.total, self.done, self.shown = total, 0, None
+        self.bar = None if quiet or not sys.stderr.isatty() else Bar(desc)
+        self.tick(0, 1)
+
+    def tick(self, k: int, steps: int) -> None:
+        """``k`` of the current run's ``steps`` control samples are simulated (the bar is
+        redrawn when the count it shows, in tenths of a run, changes)."""
+        count = round(self.done + min(k, steps) / max(steps, 1), 1)
+        if self.bar is not None and count != self.shown:
+            self.shown = count
+            self.bar.update_to(count, self.total)
+
+    def finished(self) -> None:
+        self.done += 1
+        self.tick(0, 1)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
