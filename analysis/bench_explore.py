@@ -54,9 +54,9 @@ def screening_rate(path: Path, samples: int, workers: int, seed: int = 1) -> dic
         wall = time.perf_counter() - t0
     c1 = os.times()  # the pool has ended: its workers' CPU time is counted
     cpu = (c1.children_user - c0.children_user) + (c1.children_system - c0.children_system)
-    n = len(result.rows)
+    n = result.tally.count
     return {"candidates": n, "workers": workers, "wall_s": wall,
-            "candidates_per_s": n / wall, "feasible": sum(r.feasible for r in result.rows),
+            "candidates_per_s": n / wall, "feasible": result.tally.feasible,
             "cores_received": cpu / wall}
 
 

@@ -48,8 +48,13 @@ def explore_command(args) -> int:
             if bar is not None:
                 bar.close()
             executor.close()
-        outputs.put(slot, output_files(result))
-        outputs.commit()
+        files = output_files(result)
+        try:
+            outputs.put(slot, files)
+            outputs.commit()
+        finally:
+            if files["candidates.csv"].exists():  # not moved into place: a failed commit
+                files["candidates.csv"].unlink()
     if not quiet:
         sys.stdout.write(summary_text(result, folder))
     return 1 if any(c.verdict == "fail" for c in result.checked) else 0
@@ -57,11 +62,10 @@ def explore_command(args) -> int:
 
 def summary_text(result, folder: Path) -> str:
     """The lines ``explore`` prints: counts, speed, the front's best and their verdicts."""
-    by_number = {r.number: r for r in result.rows}
-    feasible = sum(1 for r in result.rows if r.feasible)
+    by_number = result.by_number
     rate = result.evaluated / result.screening_s if result.screening_s > 0 else 0.0
-    lines = [f"{result.spec.name}: {len(result.rows)} candidates ({result.method}), "
-             f"{feasible} feasible, {len(result.front)} on the Pareto front; "
+    lines = [f"{result.spec.name}: {result.tally.count} candidates ({result.method}), "
+             f"{result.tally.feasible} feasible, {len(result.front)} on the Pareto front; "
              f"{result.evaluated} evaluated in {result.screening_s:.1f} s ({rate:.1f} "
              f"candidates/s on {result.workers} workers), {result.resumed} from the journal"]
     for k, c in enumerate(x for x in result.checked if x.verdict):

@@ -247,11 +247,14 @@ class Outputs:
     # ------------------------------------------------------------------------- committing
     def put(self, slot: _Slot | None, data) -> None:
         """The contents of a declared output: ``str`` or ``bytes`` for a file, a mapping of
-        relative path to ``bytes`` for a folder. ``None`` slots are ignored."""
+        relative path to ``bytes`` for a folder (or to the ``Path`` of a finished file the
+        command wrote itself, too large to hold in memory: moved in at commit). ``None`` slots
+        are ignored."""
         if slot is None:
             return
         if slot.folder:
-            data = {str(k): (v.encode("utf-8") if isinstance(v, str) else bytes(v))
+            data = {str(k): (v.encode("utf-8") if isinstance(v, str) else v
+                             if isinstance(v, Path) else bytes(v))
                     for k, v in dict(data).items()}
             extra = set(data) - slot.owned
             if extra:
@@ -274,7 +277,10 @@ class Outputs:
                     for rel, data in s.data.items():
                         dest = s.tmp / rel
                         dest.parent.mkdir(parents=True, exist_ok=True)
-                        dest.write_bytes(data)
+                        if isinstance(data, Path):
+                            shutil.move(data, dest)
+                        else:
+                            dest.write_bytes(data)
                         os.chmod(dest, 0o666 & ~umask)
                     for d in {(s.tmp / rel).parent for rel in s.data}:
                         os.chmod(d, 0o777 & ~umask)

@@ -76,7 +76,8 @@ def test_exhaustive_space_against_a_brute_force_loop_over_the_bounds(tmp_path):
     assert result.method == "enumerate"
     s0, s1 = SMALL["slots"]
     combos = list(itertools.product(s0["types"], s1["types"], s1["mounts"], s1["overrides"]))
-    assert len(result.rows) == len(combos) == 16
+    rows = list(result.rows())
+    assert len(rows) == len(combos) == 16
     catalog = load_catalog()
     seen = set()
     for t0, t1, mount, over in combos:
@@ -91,7 +92,7 @@ def test_exhaustive_space_against_a_brute_force_loop_over_the_bounds(tmp_path):
         cfg = parse_config(data, "brute", catalog)
         robot = RobotModel.from_config(cfg)
         s = parse_scenario(cfg)
-        row = next(r for r in result.rows if r.types == f"{t0}/{t1}"
+        row = next(r for r in rows if r.types == f"{t0}/{t1}"
                    and r.mounts == f"0/{s1['mounts'].index(mount)}"
                    and r.overrides == f"0/{s1['overrides'].index(over)}")
         seen.add(row.number)
@@ -121,15 +122,15 @@ def test_exhaustive_space_against_a_brute_force_loop_over_the_bounds(tmp_path):
         derive_bounds(robot, s.trajectories, preset="auto", target_error=row.smallest_target,
                       rate=1000.0)
     assert len(seen) == 16
-    terms = {r.term for r in result.rows if not r.feasible}
-    assert "mass" in terms and any(r.feasible for r in result.rows)
+    terms = {r.term for r in rows if not r.feasible}
+    assert "mass" in terms and any(r.feasible for r in rows)
 
 
 def test_the_front_is_the_set_no_feasible_candidate_dominates(tmp_path):
     from mrr_toolkit.explore.pareto import OBJECTIVES
 
     result = run_local(tmp_path, {**SMALL, "constraints": {}})
-    feasible = [r for r in result.rows if r.feasible]
+    feasible = [r for r in result.rows() if r.feasible]
 
     def better_or_equal(a, b):
         return all(sign * getattr(a, k) >= sign * getattr(b, k) for k, sign in OBJECTIVES)
@@ -290,8 +291,9 @@ def test_smallest_target_against_a_fine_bisection(tmp_path):
     from mrr_toolkit.scenario import parse_scenario
 
     result = run_local(tmp_path, {**SMALL, "slots": [SMALL["slots"][0]], "constraints": {}})
-    assert all(r.feasible for r in result.rows)
-    for row in result.rows:
+    rows = list(result.rows())
+    assert all(r.feasible for r in rows)
+    for row in rows:
         cfg = parse_config(yaml.safe_load(row.config), "row", load_catalog())
         robot, s = RobotModel.from_config(cfg), parse_scenario(cfg)
 
@@ -312,3 +314,116 @@ def test_smallest_target_against_a_fine_bisection(tmp_path):
             lo, hi = (lo, mid) if feasible(math.exp(mid)) else (mid, hi)
         assert math.exp(lo) <= row.smallest_target <= 1.12 * math.exp(hi)
         assert math.isclose(row.accuracy_margin, 1e-3 / row.smallest_target)
+
+
+def test_the_table_merged_from_sorted_runs_is_the_journal_sorted_bit_for_bit(tmp_path,
+                                                                            monkeypatch):
+    """candidates.csv made by the external merge (runs of 3 rows, 2 workers) is the same file
+    as the one sorted in one run (1 worker), and each of its rows is the journal's line of
+    that candidate, followed by the front's columns, by ascending number."""
+    from mrr_toolkit.explore import table
+    from mrr_toolkit.explore.page import output_files
+
+    data = {**SMALL, "constraints": {}, "verify": {"certify": 0, "best": 0}}
+    one = run_local(tmp_path, data, workers=1, folder="one")
+    whole = output_files(one)["candidates.csv"].read_bytes()
+    monkeypatch.setattr(table, "RUN_ROWS", 3)
+    two = run_local(tmp_path, data, workers=2, folder="two")
+    merged = output_files(two)["candidates.csv"].read_bytes()
+    assert merged == whole
+    journal = {int(line.split(",", 1)[0]): line for line in
+               (tmp_path / "two" / "journal.csv").read_text().splitlines()[2:]}
+    lines = merged.decode().splitlines()[1:]
+    assert len(lines) == len(journal) == 16
+    numbers = [int(line.split(",", 1)[0]) for line in lines]
+    assert numbers == sorted(journal)
+    front = set(two.front)
+    for n, line in zip(numbers, lines):
+        rank = two.front.index(n) + 1 if n in front else ""
+        assert line == journal[n] + f",{'true' if n in front else 'false'},{rank},,"
+
+
+def _screening_peak_bytes(tmp_path, mounts: int, folder: str) -> tuple[int, int]:
+    """(candidates, peak bytes traced in this process while exploring) mounts x 16
+    one-candidate structures that all fail on mass (cheap to evaluate)."""
+    import tracemalloc
+
+    from mrr_toolkit.executor import LocalExecutor
+    from mrr_toolkit.explore.run import explore
+    from mrr_toolkit.explore.spec import load_spec
+
+    data = {**SMALL, "slots": [
+        {"types": ["act_small"], "mounts": [{"rpy": [0, 0, 0.01 * k]} for k in range(mounts)]},
+        {"types": ["act_small"], "mounts": [{"rpy": [0, 0, 0.01 * k]} for k in range(16)]}],
+        "constraints": {"max_mass": 0.01}}
+    spec = load_spec(write_spec(tmp_path, data, f"{folder}.yaml"))
+    out = tmp_path / folder
+    out.mkdir()
+    with LocalExecutor(1) as ex:
+        tracemalloc.start()
+        try:
+            result = explore(spec, out, ex)
+            peak = tracemalloc.get_traced_memory()[1]
+        finally:
+            tracemalloc.stop()
+    assert result.tally.count == 16 * mounts and result.tally.feasible == 0
+    assert len(read_table_lines(out / "journal.csv")) == 16 * mounts
+    return result.tally.count, peak
+
+
+def test_the_parents_memory_does_not_grow_with_the_rows_while_screening(tmp_path):
+    """16 times the candidates cost the parent less than 100 bytes per extra candidate (a row
+    in memory is about 1.3 KB): the rows stay in the journal on disk."""
+    _screening_peak_bytes(tmp_path, 1, "warm")  # imports and caches made once
+    n_small, small = _screening_peak_bytes(tmp_path, 4, "small")
+    n_big, big = _screening_peak_bytes(tmp_path, 64, "big")
+    per_candidate = (big - small) / (n_big - n_small)
+    assert per_candidate < 100, (small, big, per_candidate)
+
+
+def _table_peak_bytes(tmp_path, count: int, folder: str) -> tuple[int, list[int]]:
+    """(peak bytes traced while writing the table, its numbers) of a journal of ``count``
+    rows with 1 KB configurations, written in a shuffled order."""
+    import random
+    import tracemalloc
+
+    from mrr_toolkit.explore.evaluate import CandidateResult
+    from mrr_toolkit.explore.journal import Journal
+    from mrr_toolkit.explore.table import front_extras, write_table
+
+    out = tmp_path / folder
+    out.mkdir()
+    numbers = list(range(0, 3 * count, 3))
+    random.Random(count).shuffle(numbers)
+    journal = Journal(out, "digest")
+    nan = math.nan
+    for k in range(0, count, 100):
+        journal.add(CandidateResult(n, f"c{n}", 0, 2, 2, "a/b", "0/0", "0/0", False, "mass",
+                                    "", "mass", 1.0 + n, nan, nan, nan, nan, nan, nan,
+                                    "{x: " + "y" * 1000 + "}") for n in numbers[k:k + 100])
+    journal.close()
+    tracemalloc.start()
+    try:
+        path = write_table(out, front_extras((), ()))
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    rows = read_table(path)
+    assert all(r["config"] == "{x: " + "y" * 1000 + "}" and float(r["mass"]) == 1.0 +
+               int(r["number"]) for r in rows)
+    return peak, [int(r["number"]) for r in rows]
+
+
+def test_the_table_is_sorted_from_disk_in_memory_that_does_not_grow_with_the_rows(
+        tmp_path, monkeypatch):
+    """A journal of 2000 then 20000 shuffled rows, sorted in runs of 500: every row once, by
+    number, and less than 100 bytes of memory per extra row (each is 1.1 KB)."""
+    from mrr_toolkit.explore import table
+
+    monkeypatch.setattr(table, "RUN_ROWS", 500)
+    small, numbers = _table_peak_bytes(tmp_path, 2000, "small")
+    assert numbers == list(range(0, 6000, 3))
+    big, numbers = _table_peak_bytes(tmp_path, 20000, "big")
+    assert numbers == list(range(0, 60000, 3))
+    per_row = (big - small) / 18000
+    assert per_row < 100, (small, big, per_row)

@@ -202,9 +202,10 @@ def smallest_target(robot, trajectories, target: float, rate: float, p1) -> floa
     Each infeasible probe's error names the failing joint and carries the smallest target it
     reaches with the joints below designed for the probe (``InfeasibleError.smallest``); the
     next probe is that value raised by :data:`HINT_RAISE` (it has two significant digits), or
-    a bisection step towards ``target`` when the error carries none. The probes rise strictly, so the first feasible one is
-    returned; it is at most a few percent above the smallest (lower joints designed for a
-    larger target only raise what a joint above them needs). At most :data:`MARGIN_PROBES`
+    a bisection step towards ``target`` when the error carries none. The probes rise
+    strictly, so the first feasible one is returned; it is at most a few percent above the
+    smallest (lower joints designed for a larger target only raise what a joint above them
+    needs). At most :data:`MARGIN_PROBES`
     probes; then ``target``.
     """
     t = target / MARGIN_CAP

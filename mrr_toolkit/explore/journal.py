@@ -6,6 +6,9 @@ Rows are flushed to disk after every finished structure, so a killed run loses a
 structures in flight; a row cut short by the kill is dropped when the journal is read back. A
 re-run with the same spec and folder reads it and evaluates only what is missing; a journal of
 another spec is refused (``--fresh`` starts over).
+
+The journal is read as a stream (:func:`journal_rows`, :func:`journal_cells`): nothing here
+holds more than one row at a time, so a run of any size is read back in bounded memory.
 """
 
 from __future__ import annotations
@@ -13,10 +16,11 @@ from __future__ import annotations
 import csv
 import io
 import os
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 from ..errors import InputFileError
-from ..files import write_atomic
+from ..files import clean_stale_temporaries
 from .evaluate import CandidateResult, csv_cells
 
 NAME = "journal.csv"
@@ -29,48 +33,81 @@ def _header(digest: str) -> str:
     return f"{_MAGIC}{digest}\n{buf.getvalue()}"
 
 
-def read_journal(folder: Path, digest: str) -> dict[int, CandidateResult]:
-    """The finished candidates recorded in ``folder`` by a run of the spec ``digest``, by
-    number (none when there is no journal). A journal of another spec raises
-    :class:`InputFileError`."""
+def _check(path: Path, first: str, digest: str | None) -> None:
+    if not first.startswith(_MAGIC):
+        raise InputFileError(path, "is not an exploration journal: move it away or use "
+                                   "another output folder")
+    if digest is not None and first[len(_MAGIC):].strip() != digest:
+        raise InputFileError(path, "holds a run of another spec or catalog: rerun with "
+                                   "--fresh to start over, or use another output folder")
+
+
+def _complete_lines(fh) -> Iterator[str]:
+    """The lines of ``fh`` that end with a newline (a line torn by a kill is left out)."""
+    for line in fh:
+        if line.endswith("\n"):
+            yield line
+
+
+def journal_cells(folder: Path, digest: str | None = None) -> Iterator[list[str]]:
+    """The cells of every complete row of ``folder``'s journal, in the order written (none
+    when there is no journal), without parsing them. A journal of another spec than
+    ``digest`` (when given) raises :class:`InputFileError`."""
     path = folder / NAME
     if not path.exists():
-        return {}
-    with open(path, encoding="utf-8", newline="") as fh:
-        first = fh.readline()
-        if not first.startswith(_MAGIC):
-            raise InputFileError(path, "is not an exploration journal: move it away or use "
-                                       "another output folder")
-        if first[len(_MAGIC):].strip() != digest:
-            raise InputFileError(path, "holds a run of another spec or catalog: rerun with "
-                                       "--fresh to start over, or use another output folder")
-        text = fh.read()
-    complete = text if text.endswith("\n") else text[:text.rfind("\n") + 1]
-    rows = list(csv.reader(io.StringIO(complete)))
+        return
     columns = CandidateResult.columns()
-    out: dict[int, CandidateResult] = {}
-    for cells in rows[1:] if rows and tuple(rows[0]) == columns else []:
-        if len(cells) != len(columns):
-            continue
+    with open(path, encoding="utf-8", newline="") as fh:
+        _check(path, fh.readline(), digest)
+        reader = csv.reader(_complete_lines(fh))
+        if tuple(next(reader, ())) != columns:
+            return
+        for cells in reader:
+            if len(cells) == len(columns):
+                yield cells
+
+
+def journal_rows(folder: Path, digest: str | None = None) -> Iterator[CandidateResult]:
+    """The finished candidates of ``folder``'s journal, in the order written; rows that do
+    not parse are left out (see :func:`journal_cells`)."""
+    columns = CandidateResult.columns()
+    for cells in journal_cells(folder, digest):
         try:
-            r = CandidateResult.from_row(dict(zip(columns, cells)))
+            yield CandidateResult.from_row(dict(zip(columns, cells)))
         except (ValueError, TypeError):
             continue
-        out[r.number] = r
-    return out
 
 
 class Journal:
-    """Appends finished candidates to ``folder/journal.csv`` (created, or rewritten with the
-    rows already read so that a torn last line is gone)."""
+    """Appends finished candidates to ``folder/journal.csv``.
 
-    def __init__(self, folder: Path, digest: str, done: dict[int, CandidateResult]):
+    A new journal is started, or (``resume``) the existing one is rewritten with its readable
+    rows, each number once, so that a torn last line is gone; ``seen(result)`` is called with
+    every row kept (the caller's count of what is done)."""
+
+    def __init__(self, folder: Path, digest: str, resume: bool = False,
+                 seen: Callable[[CandidateResult], None] | None = None):
         self.path = folder / NAME
-        buf = io.StringIO()
-        writer = csv.writer(buf, lineterminator="\n")
-        for r in done.values():
-            writer.writerow(csv_cells(r))
-        write_atomic(self.path, _header(digest) + buf.getvalue())
+        if resume and self.path.exists():  # refuse another spec's journal before any write
+            with open(self.path, encoding="utf-8", newline="") as fh:
+                _check(self.path, fh.readline(), digest)
+        clean_stale_temporaries(folder, NAME)  # a rewrite cut short by a kill
+        tmp = folder / f".{NAME}.{os.getpid()}.rewrite.mrr-tmp"
+        with open(tmp, "w", encoding="utf-8", newline="") as out:
+            out.write(_header(digest))
+            if resume:
+                writer = csv.writer(out, lineterminator="\n")
+                numbers: set[int] = set()
+                for r in journal_rows(folder, digest):
+                    if r.number in numbers:
+                        continue
+                    numbers.add(r.number)
+                    writer.writerow(csv_cells(r))
+                    if seen is not None:
+                        seen(r)
+            out.flush()
+            os.fsync(out.fileno())
+        os.replace(tmp, self.path)
         self._fh = open(self.path, "a", encoding="utf-8", newline="")
         self._writer = csv.writer(self._fh, lineterminator="\n")
 

@@ -1,6 +1,7 @@
 """What an exploration writes: the table, the summary, the Pareto plot and the page.
 
-* ``candidates.csv``: one row per candidate, by number (the journal's columns, plus
+* ``candidates.csv``: one row per candidate, by number, written from the journal in bounded
+  memory (:mod:`.table`; the journal's columns, plus
   ``pareto`` (on the front), ``rank`` (place on the ranked front, 1 = best), ``certified_bound``
   [rad] and ``verdict`` for the front members that were certified / verified); the ``config``
   column holds the candidate's configuration as one line of YAML that ``mrr-config verify``
@@ -14,38 +15,21 @@
 from __future__ import annotations
 
 import base64
-import csv
 import html
 import io
-import math
-from collections import Counter
+
+import numpy as np
 
 from ..files import json_text
-from .evaluate import CandidateResult, csv_cells
+from .evaluate import CandidateResult
 from .spec import spec_summary
-
-EXTRA_COLUMNS = ("pareto", "rank", "certified_bound", "verdict")
+from .table import front_extras, write_table
 
 
 def owned_files(best: int) -> list[str]:
     """The files of an exploration folder that a run replaces."""
     return ["candidates.csv", "explore.json", "explore.html", "front.png",
             *[f"configs/best{k + 1}.yaml" for k in range(best)]]
-
-
-def candidates_csv(result) -> str:
-    front_rank = {n: k + 1 for k, n in enumerate(result.front)}
-    checked = {c.number: c for c in result.checked}
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow((*CandidateResult.columns(), *EXTRA_COLUMNS))
-    for r in result.rows:
-        c = checked.get(r.number)
-        bound = "" if c is None or not math.isfinite(c.certified_bound) \
-            else repr(c.certified_bound)
-        w.writerow((*csv_cells(r), "true" if r.number in front_rank else "false",
-                    front_rank.get(r.number, ""), bound, c.verdict if c is not None else ""))
-    return buf.getvalue()
 
 
 def _config_text(row: CandidateResult) -> str:
@@ -56,14 +40,12 @@ def _config_text(row: CandidateResult) -> str:
 
 
 def summary(result) -> dict:
-    rows = result.rows
-    by_number = {r.number: r for r in rows}
-    feasible = sum(1 for r in rows if r.feasible)
-    terms = Counter(r.term for r in rows if not r.feasible)
+    tally = result.tally
+    by_number = result.by_number
     return {
         "spec": spec_summary(result.spec), "method": result.method, "why": result.why,
-        "space": result.space, "candidates": len(rows), "feasible": feasible,
-        "infeasible_by_term": dict(sorted(terms.items())),
+        "space": result.space, "candidates": tally.count, "feasible": tally.feasible,
+        "infeasible_by_term": dict(sorted(tally.terms.items())),
         "evaluated_this_run": result.evaluated, "resumed": result.resumed,
         "wall_time_s": result.wall_time_s, "screening_s": result.screening_s,
         "candidates_per_s": (result.evaluated / result.screening_s
@@ -90,13 +72,15 @@ def front_figure(result):
     sensor margin), the front as a line, the verified best numbered."""
     from matplotlib.figure import Figure  # noqa: PLC0415
 
-    rows = [r for r in result.rows if r.feasible]
-    by_number = {r.number: r for r in result.rows}
+    tally = result.tally
+    by_number = result.by_number
     fig = Figure(figsize=(8.0, 5.0), layout="constrained")
     ax = fig.add_subplot()
-    if rows:
-        sc = ax.scatter([r.mass for r in rows], [r.accuracy_margin for r in rows], s=6,
-                        c=[r.sensor_margin for r in rows], cmap="viridis", alpha=0.6,
+    if tally.feasible:
+        order = np.argsort(tally.numbers, kind="stable")  # drawn by candidate, as the table
+        sc = ax.scatter(tally.objective("mass")[order],
+                        tally.objective("accuracy_margin")[order], s=6,
+                        c=tally.objective("sensor_margin")[order], cmap="viridis", alpha=0.6,
                         linewidths=0)
         fig.colorbar(sc, ax=ax, label="sensor margin [-]")
         front = sorted((by_number[n] for n in result.front), key=lambda r: r.mass)
@@ -110,9 +94,8 @@ def front_figure(result):
         ax.legend(loc="lower right", fontsize=8)
     ax.set_xlabel("arm mass [kg] (modules and tool, without payload)")
     ax.set_ylabel("accuracy margin: target / smallest reachable [-]")
-    n_inf = sum(1 for r in result.rows if not r.feasible)
-    ax.set_title(f"{result.spec.name}: {len(rows)} feasible, {n_inf} infeasible of "
-                 f"{len(result.rows)} candidates", fontsize=10)
+    ax.set_title(f"{result.spec.name}: {tally.feasible} feasible, {tally.infeasible} "
+                 f"infeasible of {tally.count} candidates", fontsize=10)
     ax.grid(True, alpha=0.3)
     return fig
 
@@ -130,7 +113,7 @@ def _img(data: bytes, alt: str) -> str:
 
 def page_html(result, front_png: bytes) -> str:
     s = summary(result)
-    by_number = {r.number: r for r in result.rows}
+    by_number = result.by_number
     checked = {c.number: c for c in result.checked}
     e = html.escape
     out = [f"<!doctype html><html><head><meta charset='utf-8'><title>Exploration "
@@ -187,13 +170,16 @@ def page_html(result, front_png: bytes) -> str:
     return "".join(out)
 
 
-def output_files(result) -> dict[str, bytes]:
-    """Every file of the exploration folder, by relative path."""
+def output_files(result) -> dict:
+    """Every file of the exploration folder, by relative path: bytes, and for
+    ``candidates.csv`` the path of the temporary file it was written to (in the folder; the
+    caller moves it into place, or removes it)."""
     png = _png(front_figure(result))
-    files = {"candidates.csv": candidates_csv(result).encode(),
-             "explore.json": json_text(summary(result)).encode(), "front.png": png,
+    files = {"explore.json": json_text(summary(result)).encode(), "front.png": png,
              "explore.html": page_html(result, png).encode()}
-    by_number = {r.number: r for r in result.rows}
+    by_number = result.by_number
     for k, c in enumerate(x for x in result.checked if x.verdict):
         files[f"configs/best{k + 1}.yaml"] = _config_text(by_number[c.number]).encode()
+    files["candidates.csv"] = write_table(result.folder, front_extras(result.front,
+                                                                      result.checked))
     return files

@@ -16,7 +16,7 @@ import numpy as np
 OBJECTIVES = (("accuracy_margin", 1), ("mass", -1), ("sensor_margin", 1), ("modules", -1))
 
 
-def _costs(rows: Sequence) -> np.ndarray:
+def costs(rows: Sequence) -> np.ndarray:
     """(N, 4) objectives as costs (smaller is better)."""
     return np.array([[-sign * float(getattr(r, name)) for name, sign in OBJECTIVES]
                      for r in rows], dtype=float).reshape(len(rows), len(OBJECTIVES))
@@ -28,9 +28,14 @@ def pareto_front(rows: Sequence) -> list[int]:
     One pass in lexicographic order of the costs: a row can only be dominated by one that
     sorts before it, so it is compared with the front found so far.
     """
-    if not rows:
+    return front_of(costs(rows))
+
+
+def front_of(cost: np.ndarray) -> list[int]:
+    """Indices (into the rows of ``cost``, (N, 4) objectives as costs: smaller is better) of
+    the non-dominated rows, ascending (see :func:`pareto_front`)."""
+    if len(cost) == 0:
         return []
-    cost = _costs(rows)
     order = np.lexsort(cost.T[::-1])
     front: list[int] = []
     for i in order:
@@ -46,7 +51,7 @@ def pareto_front(rows: Sequence) -> list[int]:
 
 def dominates(a, b) -> bool:
     """Whether row ``a`` dominates row ``b`` (at least as good everywhere, better somewhere)."""
-    ca, cb = _costs([a, b])
+    ca, cb = costs([a, b])
     return bool(np.all(ca <= cb) and np.any(ca < cb))
 
 

@@ -2,8 +2,11 @@
 
 1. The structures to evaluate (:mod:`.space`) go to the executor in a bounded stream (at most
    twice the workers in flight); each finished structure's rows are appended to the journal
-   (:mod:`.journal`) at once, so memory holds the results only, and a killed run resumes.
-2. The feasible rows give the Pareto front (:mod:`.pareto`), ranked best first.
+   (:mod:`.journal`) at once, and the parent keeps of them only counts and the objectives of
+   the feasible ones (:mod:`.tally`), so its memory does not grow with the rows, and a killed
+   run resumes.
+2. The feasible candidates' objectives give the Pareto front (:mod:`.pareto`), ranked best
+   first; the front's rows are read back from the journal.
 3. The first ``verify.certify`` members of the front get the certificate of the sampled loop
    (the envelope, :func:`mrr_toolkit.verify.scenario_bounds`); the first ``verify.best``
    certified ones (then, if fewer are certified, the next uncertified ones of the front whose
@@ -14,7 +17,7 @@
 
 Every number depends on the candidates alone (seeds come from the spec's seed and the
 candidate's number), never on the number of workers or the order in which they finish: the
-table is sorted by candidate number before it is written.
+table is sorted by candidate number when it is written from the journal (:mod:`.table`).
 """
 
 from __future__ import annotations
@@ -22,17 +25,22 @@ from __future__ import annotations
 import io
 import math
 import time
-from collections.abc import Callable
+from array import array
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+
+import numpy as np
 
 from ..catalog import Kind
 from ..errors import InfeasibleError, MRRError
 from .evaluate import CandidateResult, evaluate_structure
-from .journal import Journal, read_journal
-from .pareto import pareto_front, ranked
+from .journal import Journal, journal_rows
+from .pareto import front_of, ranked
 from .space import method_of, space_size, structures
 from .spec import ExploreSpec
+from .table import sorted_cells
+from .tally import Tally
 
 
 @dataclass(frozen=True)
@@ -60,14 +68,18 @@ class Checked:
 
 @dataclass(frozen=True)
 class ExploreResult:
-    """Everything the exploration found (see :func:`explore`)."""
+    """Everything the exploration found (see :func:`explore`). The rows are on disk, in
+    ``folder``'s journal (:meth:`rows` reads them back); ``tally`` holds the counts and the
+    feasible candidates' objectives, ``members`` the front's rows (best first)."""
 
     spec: ExploreSpec
+    folder: Path
     method: str
     why: str
     space: int
-    rows: tuple[CandidateResult, ...]
+    tally: Tally
     front: tuple[int, ...]  # candidate numbers, best first
+    members: tuple[CandidateResult, ...]  # the front's rows, in the order of ``front``
     checked: tuple[Checked, ...]
     evaluated: int  # candidates evaluated by this run (the others came from the journal)
     resumed: int
@@ -79,6 +91,17 @@ class ExploreResult:
     @property
     def best(self) -> tuple[Checked, ...]:
         return tuple(c for c in self.checked if c.verdict)
+
+    @property
+    def by_number(self) -> dict[int, CandidateResult]:
+        """The front's rows by candidate number."""
+        return {r.number: r for r in self.members}
+
+    def rows(self) -> Iterator[CandidateResult]:
+        """Every candidate's row, by number, read from the journal (as the table holds them)."""
+        columns = CandidateResult.columns()
+        for cells in sorted_cells(self.folder):
+            yield CandidateResult.from_row(dict(zip(columns, cells)))
 
 
 def _candidate(spec: ExploreSpec, row: CandidateResult):
@@ -151,40 +174,57 @@ def explore(spec: ExploreSpec, folder: Path, executor, fresh: bool = False,
     joint_types = frozenset(n for n in catalog.names()
                             if catalog.raw(n).get("kind") == Kind.JOINT.value)
     method, why = method_of(spec)
-    plan = list(structures(spec, joint_types))
-    total = sum(len(s.candidates) for s in plan)
-    done = {} if fresh else read_journal(folder, spec.digest)
-    wanted = {n for s in plan for n in s.candidates}
-    done = {n: r for n, r in done.items() if n in wanted}
+    total = sum(len(s.candidates) for s in structures(spec, joint_types))
+    tally = Tally()
+    done_numbers = array("q")
+
+    def seen(r: CandidateResult) -> None:
+        tally.add(r)
+        done_numbers.append(r.number)
+
+    # The journal's digest names the spec and the catalog, hence the plan: its rows are
+    # candidates of this plan.
+    journal = Journal(folder, spec.digest, resume=not fresh, seen=seen)
+    resumed = tally.count
+    done = np.sort(np.array(done_numbers, dtype=np.int64))
     if note is not None:
         note(f"{method}: {why}; {total} candidates")
-        if done:
-            note(f"resuming: {len(done)} finished candidates in {folder} are not evaluated again")
-    journal = Journal(folder, spec.digest, done)
-    results = dict(done)
+        if resumed:
+            note(f"resuming: {resumed} finished candidates in {folder} are not evaluated again")
+
+    def finished(numbers: tuple[int, ...]) -> frozenset:
+        k = np.searchsorted(done, numbers)
+        hit = (k < done.size) & (done[np.minimum(k, done.size - 1)] == numbers) \
+            if done.size else np.zeros(len(numbers), dtype=bool)
+        return frozenset(n for n, h in zip(numbers, hit) if h)
+
+    def tasks():
+        for s in structures(spec, joint_types):
+            skip = finished(s.candidates)
+            if len(skip) < len(s.candidates):
+                yield spec, s, skip
+
     evaluated = 0
-    todo = [s for s in plan if any(n not in done for n in s.candidates)]
-    skip_of = {s.number: frozenset(n for n in s.candidates if n in done) for s in todo}
     if progress is not None:
-        progress(len(results), total)
+        progress(tally.count, total)
     try:
-        tasks = ((spec, s, skip_of[s.number]) for s in todo)
-        for _, rows in executor.completed(evaluate_structure, tasks):
+        for _, rows in executor.completed(evaluate_structure, tasks()):
             journal.add(rows)
             for r in rows:
-                results[r.number] = r
+                tally.add(r)
             evaluated += len(rows)
+            del rows
             if progress is not None:
-                progress(len(results), total)
+                progress(tally.count, total)
     finally:
         journal.close()
     screening = time.perf_counter() - start
-    rows = tuple(results[n] for n in sorted(results))
-    feasible = [r for r in rows if r.feasible]
-    front_rows = ranked([feasible[i] for i in pareto_front(feasible)])
-    by_number = {r.number: r for r in rows}
+    numbers = tally.numbers
+    on_front = frozenset(int(numbers[i]) for i in front_of(tally.costs()))
+    members = ranked([r for r in journal_rows(folder) if r.number in on_front])
     checked = []
-    to_certify = front_rows[:spec.verify.certify]
+    to_certify = members[:spec.verify.certify]
+    by_number = {r.number: r for r in members}
     if to_certify and spec.verify.best > 0:
         certs = list(executor.map(certify_task, ((spec, r) for r in to_certify)))
         # The best K: the certified ones first; when fewer are certified, the next ones of the
@@ -195,7 +235,7 @@ def explore(spec: ExploreSpec, folder: Path, executor, fresh: bool = False,
         verified = {c.number: c for c in executor.map(
             verify_task, ((spec, by_number[c.number], c) for c in chosen))}
         checked = [verified.get(c.number, c) for c in certs]
-    return ExploreResult(spec, method, why, space_size(spec), rows,
-                         tuple(r.number for r in front_rows), tuple(checked), evaluated,
-                         len(done), time.perf_counter() - start, screening, executor.kind,
-                         executor.workers)
+    return ExploreResult(spec, folder, method, why, space_size(spec), tally,
+                         tuple(r.number for r in members), tuple(members), tuple(checked),
+                         evaluated, resumed, time.perf_counter() - start, screening,
+                         executor.kind, executor.workers)
