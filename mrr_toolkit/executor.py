@@ -48,10 +48,39 @@ def worker_cache(key, make: Callable[[], object]):
     return value
 
 
-def _init_local_worker(initializer, initargs) -> None:
+#: Local worker processes allowed per core (more only queue for the same cores).
+WORKERS_PER_CORE = 8
+#: Schemes of a Dask scheduler address this toolkit connects to.
+_SCHEMES = ("tcp", "tls", "ws", "wss")
+
+
+def _die_with_parent(parent: int) -> None:
+    """Linux: have the kernel end this worker when the process that started it ends, however
+    it ends (a SIGTERM or SIGKILL to the command leaves no worker running)."""
+    import signal  # noqa: PLC0415
+    import sys  # noqa: PLC0415
+
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes  # noqa: PLC0415
+
+            ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM))  # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent:  # the parent ended before the request took effect
+        os._exit(1)
+
+
+def _init_local_worker(parent, initializer, initargs) -> None:
+    _die_with_parent(parent)
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     if initializer is not None:
         initializer(*initargs)
+
+
+def max_local_workers() -> int:
+    """The most local worker processes an option may ask for."""
+    return WORKERS_PER_CORE * (os.cpu_count() or 1)
 
 
 class Executor:
@@ -130,10 +159,15 @@ class LocalExecutor(Executor):
         import multiprocessing  # noqa: PLC0415
 
         self.workers = max(1, int(workers or os.cpu_count() or 1))
+        if self.workers > max_local_workers():
+            raise ConfigError(None, "--workers", workers,
+                              f"at most {max_local_workers()} local processes "
+                              f"({WORKERS_PER_CORE} per core of this machine); for more, run a "
+                              "Dask cluster and give --scheduler")
         self.context = multiprocessing.get_context()
         self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=self.context,
                                          initializer=_init_local_worker,
-                                         initargs=(initializer, tuple(initargs)))
+                                         initargs=(os.getpid(), initializer, tuple(initargs)))
 
     def submit(self, fn, *args):
         return self._pool.submit(fn, *args)
@@ -164,17 +198,24 @@ class DaskExecutor(Executor):
                               "needs Dask's distributed package: pip install distributed") \
                 from None
         self.address = address
-        kwargs = {"scheduler_file": address} if os.path.isfile(address) else {"address": address}
+        target = scheduler_address(address)
         try:
-            self._client = Client(timeout=timeout, set_as_default=False, **kwargs)
-        except (OSError, TimeoutError, ValueError) as exc:
+            self._client = Client(target, timeout=timeout, set_as_default=False)
+        except (OSError, TimeoutError, ValueError, TypeError) as exc:
             raise ConfigError(None, "--scheduler", address,
                               f"no Dask scheduler answers there ({type(exc).__name__}); give "
                               "tcp://HOST:PORT of a running `dask scheduler`, or its "
                               "--scheduler-file") from None
         threads = sum(self._client.nthreads().values())
         if threads < 1:
-            self._client.wait_for_workers(1, timeout=timeout)
+            try:
+                self._client.wait_for_workers(1, timeout=timeout)
+            except (OSError, TimeoutError) as exc:
+                self._client.close()
+                raise ConfigError(None, "--scheduler", address,
+                                  f"the Dask scheduler there has no workers (none joined in "
+                                  f"{timeout:g} s, {type(exc).__name__}); start them with "
+                                  f"`dask worker {target} --nthreads 1`") from None
             threads = sum(self._client.nthreads().values())
         self.workers = max(1, threads)
 
@@ -198,6 +239,37 @@ class DaskExecutor(Executor):
 
     def describe(self) -> str:
         return f"the Dask cluster at {self.address} ({self.workers} worker threads)"
+
+
+def scheduler_address(text: str) -> str:
+    """The scheduler address of ``--scheduler``: ``SCHEME://HOST:PORT`` as given (tcp, tls, ws,
+    wss), or read from a scheduler file (the JSON ``dask scheduler --scheduler-file`` writes).
+    Anything else is a :class:`ConfigError` before any connection is tried."""
+    import json  # noqa: PLC0415
+    from urllib.parse import urlsplit  # noqa: PLC0415
+
+    fix = ("give SCHEME://HOST:PORT of a running `dask scheduler` (tcp, tls, ws or wss) or "
+           "the file its --scheduler-file wrote")
+    source = text
+    if os.path.isfile(text):
+        try:
+            with open(text, encoding="utf-8") as fh:
+                data = json.loads(fh.read(1 << 20))
+        except (OSError, UnicodeDecodeError, ValueError):
+            raise ConfigError(None, "--scheduler", text, f"is not a scheduler file; {fix}") \
+                from None
+        if not (isinstance(data, dict) and isinstance(data.get("address"), str)):
+            raise ConfigError(None, "--scheduler", text,
+                              f"is not a scheduler file (no 'address'); {fix}")
+        text = data["address"]
+    try:
+        parts = urlsplit(text)
+        port = parts.port
+    except ValueError:
+        raise ConfigError(None, "--scheduler", source, f"is not an address; {fix}") from None
+    if parts.scheme not in _SCHEMES or not parts.hostname or port is None or parts.path:
+        raise ConfigError(None, "--scheduler", source, f"is not an address; {fix}")
+    return text
 
 
 def open_executor(scheduler: str | None = None, workers: int | None = None,

@@ -57,6 +57,79 @@ def test_bad_executor_options_are_one_line_errors():
         open_executor("tcp://127.0.0.1:9", None).close()
 
 
+@pytest.mark.parametrize("address", ["foo", "http://x:1", "tcp://", "tcp://[::1",
+                                     "ucx://127.0.0.1:1", "tcp://host:port", "FILE:junk",
+                                     "FILE:{\"no\": 1}"])
+def test_scheduler_addresses_are_checked_before_any_connection(address, tmp_path):
+    from mrr_toolkit.errors import ConfigError
+    from mrr_toolkit.executor import open_executor
+
+    if address.startswith("FILE:"):
+        path = tmp_path / "scheduler.json"
+        path.write_text(address[5:], encoding="utf-8")
+        address = str(path)
+    with pytest.raises(ConfigError, match="is not") as info:
+        open_executor(address)
+    assert "--scheduler" in str(info.value) and "\n" not in str(info.value)
+
+
+def test_local_workers_are_capped_by_the_cores():
+    from mrr_toolkit.errors import ConfigError
+    from mrr_toolkit.executor import LocalExecutor, max_local_workers, open_executor
+
+    for n in (max_local_workers() + 1, 10 ** 9, 10 ** 30):
+        with pytest.raises(ConfigError, match="at most"):
+            open_executor(None, n)
+        with pytest.raises(ConfigError, match="at most"):
+            LocalExecutor(n)
+
+
+def _sleep_and_tell(path):
+    Path(path).write_text(str(os.getpid()), encoding="ascii")
+    time.sleep(120)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the kernel's parent-death "
+                    "signal is Linux's")
+@pytest.mark.parametrize("how", ["SIGKILL", "SIGTERM"])
+def test_workers_end_with_the_command_that_started_them(tmp_path, how):
+    """A command killed (a CI timeout, ``kill PID``) leaves no worker process behind."""
+    import signal
+
+    pid_file = tmp_path / "worker.pid"
+    code = ("import sys, time; sys.path.insert(0, sys.argv[2]); import test_executor as t; "
+            "from mrr_toolkit.executor import LocalExecutor; ex = LocalExecutor(1); "
+            "f = ex.submit(t._sleep_and_tell, sys.argv[1]); print('ready', flush=True); "
+            "time.sleep(120)")
+    parent = subprocess.Popen([sys.executable, "-c", code, str(pid_file),
+                               str(Path(__file__).parent)], stdout=subprocess.PIPE, text=True)
+    try:
+        assert parent.stdout.readline().strip() == "ready"
+        for _ in range(300):
+            if pid_file.exists() and pid_file.read_text():
+                break
+            time.sleep(0.05)
+        worker = int(pid_file.read_text())
+        parent.send_signal(getattr(signal, how))
+        parent.wait(timeout=30)
+        for _ in range(200):
+            try:
+                os.kill(worker, 0)
+            except ProcessLookupError:
+                break
+            with open(f"/proc/{worker}/stat", encoding="ascii") as fh:
+                if fh.read().split(")")[-1].split()[0] == "Z":
+                    break  # ended, not yet reaped
+            time.sleep(0.05)
+        else:
+            os.kill(worker, signal.SIGKILL)
+            pytest.fail(f"the worker {worker} outlived its parent")
+    finally:
+        if parent.poll() is None:
+            parent.kill()
+            parent.wait()
+
+
 @pytest.fixture(scope="module")
 def dask_cluster(tmp_path_factory):
     """A Dask scheduler and one worker process of two single-threaded workers on 127.0.0.1,
