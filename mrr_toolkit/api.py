@@ -23,6 +23,7 @@ notebooks, give the JSON of the command line with ``as_dict()`` and draw with ``
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Union
@@ -84,6 +85,15 @@ def robot_model(config: RobotLike | RobotModel = None,
     return RobotModel.from_config(load_robot(config, catalog))
 
 
+def _plain(value):
+    """A NumPy scalar as the Python number it holds (``np.int64(3)`` -> 3); else ``value``."""
+    if isinstance(value, numbers.Number) and not isinstance(value, (bool, int, float)) \
+            and hasattr(value, "item"):
+        item = value.item()
+        return item if isinstance(item, (int, float)) and not isinstance(item, bool) else value
+    return value
+
+
 def coupling_terms(model: RobotModel, q, rotor: str = "actual") -> CouplingTerms:
     """The coupling terms z_mi^T z_j (pairs, j < i) and z_mi^T (z_k x z_j) (triples) at the
     joint angles ``q``: (n,) or (N, n) [rad]. ``rotor``: ``actual`` (the rotor axes as mounted,
@@ -92,8 +102,15 @@ def coupling_terms(model: RobotModel, q, rotor: str = "actual") -> CouplingTerms
 
     from .coupling import coupling_terms as terms  # noqa: PLC0415
 
+    from .model import RobotModel as Model  # noqa: PLC0415
+
+    if not isinstance(model, Model):
+        raise ConfigError(None, "model", type(model).__name__,
+                          "expected a RobotModel (mrr.robot_model(config))")
     if rotor not in ("actual", "nominal"):
         raise ConfigError(None, "rotor", rotor, "expected 'actual' or 'nominal'")
+    if np.iscomplexobj(q):
+        raise ConfigError(None, "q", q, f"expected {model.n} real joint angles [rad]")
     try:
         a = np.asarray(q, dtype=float)
     except (TypeError, ValueError):
@@ -126,6 +143,7 @@ def scenario_for(config: RobotLike = None, *, catalog: str | Path | None = None,
         raise ConfigError(None, "config", "<Scenario>", "is a scenario already: give the robot")
     given = {"duration": duration, "rate": rate, "substeps": substeps, "variant": variant,
              "preset": preset, "target_error": target_error, "seed": seed}
+    given = {key: _plain(value) for key, value in given.items()}
     for key, value in dict(overrides or {}).items():
         if given.get(key) is not None:
             raise ConfigError(None, f"overrides[{key!r}]", value,
@@ -179,8 +197,10 @@ def verify_scenario(what: Scenario | RobotLike = None, samples: int = 0, *,
     from .verify import verify as run_verify  # noqa: PLC0415
 
     s = what if isinstance(what, Scenario) else scenario_for(what)
+    samples = _plain(samples)
     if isinstance(samples, bool) or not isinstance(samples, int) or not 0 <= samples <= DRAWS_MAX:
         raise ConfigError(None, "samples", samples, f"a whole number from 0 to {DRAWS_MAX}")
+    workers = _plain(workers)
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
                                 or workers < 1):
         raise ConfigError(None, "workers", workers, "a whole number >= 1, or None")
@@ -210,6 +230,7 @@ def make_report(config: str | Path | None, out_dir: str | Path, *, samples: int 
     verdict of its verification. ``config``: a built-in name or YAML path; ``duration`` [s]."""
     from .report import report_command  # noqa: PLC0415
 
+    samples, duration = _plain(samples), _plain(duration)
     if isinstance(samples, bool) or not isinstance(samples, int) or samples < 0:
         raise ConfigError(None, "samples", samples, "a whole number >= 0")
     if duration is not None and not (isinstance(duration, (int, float))

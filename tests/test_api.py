@@ -113,6 +113,10 @@ def test_coupling_terms_check_q(model):
         mrr.coupling_terms(model, [0.0, np.nan, 0.0])
     with pytest.raises(mrr.ConfigError):
         mrr.coupling_terms(model, np.zeros(model.n), rotor="sideways")
+    with pytest.raises(mrr.ConfigError, match="real"):  # not silently the real part
+        mrr.coupling_terms(model, np.array([1j, 0.0, 0.0]))
+    with pytest.raises(mrr.ConfigError, match="RobotModel"):
+        mrr.coupling_terms(None, np.zeros(3))
 
 
 def test_scenario_for_takes_keywords_and_refuses_a_field_given_twice():
@@ -123,6 +127,9 @@ def test_scenario_for_takes_keywords_and_refuses_a_field_given_twice():
         mrr.scenario_for(None, duration=1.0, overrides={"duration": 2.0})
     with pytest.raises(mrr.ConfigError, match="duration"):
         mrr.scenario_for(None, duration=-1.0)
+    # NumPy scalars are numbers too (a value taken from an array).
+    s = mrr.scenario_for(None, duration=np.int64(1), rate=np.float32(500.0), seed=np.int32(3))
+    assert (s.duration, s.rate, s.seed) == (1.0, 500.0, 3)
 
 
 def test_bounds_print_as_the_cli_table(short, capsys):
