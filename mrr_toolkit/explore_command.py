@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -25,15 +26,24 @@ def explore_command(args) -> int:
 
     quiet = getattr(args, "quiet", False)
     spec = load_spec(args.spec)
+    if not args.output:
+        raise OutputFileError(args.output, "-o: empty path: give a folder for the exploration")
     folder = Path(args.output)
     if folder.exists() and not folder.is_dir():
         raise OutputFileError(folder, "-o: is a file: give a folder for the exploration")
     if not folder.parent.exists() and str(folder.parent) not in ("", "."):
         raise OutputFileError(folder, f"-o: folder {folder.parent} does not exist")
     with Outputs([args.spec, spec.catalog_path]) as outputs:
-        slot = outputs.folder("-o", str(folder), "exploration", owned_files(spec.verify.best))
-        folder.mkdir(exist_ok=True)
-        executor = open_executor(args.scheduler, args.workers)
+        slot = outputs.folder("-o", args.output, "exploration", owned_files(spec.verify.best))
+        executor = open_executor(args.scheduler, args.workers)  # bad options: no folder made
+        real = Path(os.path.realpath(folder))  # a symlink is written through to its target
+        created = not real.exists()
+        try:
+            real.mkdir(exist_ok=True)
+        except OSError as exc:
+            executor.close()
+            raise OutputFileError(folder, f"-o: cannot make the folder ({exc.strerror})") \
+                from None
         bar = None if quiet or not sys.stderr.isatty() else Bar("explore", 1.0,
                                                                   CANDIDATES_FORMAT)
 
@@ -44,6 +54,10 @@ def explore_command(args) -> int:
         try:
             result = explore(spec, folder, executor, fresh=args.fresh,
                              progress=None if bar is None else bar.update_to, note=note)
+        except BaseException:
+            if created and real.is_dir() and not any(real.iterdir()):
+                real.rmdir()  # made for this run, and nothing came of it
+            raise
         finally:
             if bar is not None:
                 bar.close()

@@ -200,6 +200,21 @@ class Outputs:
             else:
                 mode = stat.S_IMODE(st.st_mode)
         targets = [real] if not folder else [real / rel for rel in owned]
+        if folder and st is not None:  # what the command will replace, checked before any work
+            for rel in owned:
+                for inner in [*reversed(Path(rel).parents[:-1]), Path(rel)]:
+                    try:
+                        m = os.stat(real / inner).st_mode
+                    except FileNotFoundError:
+                        break
+                    except OSError as exc:
+                        fail(f"{inner} in it cannot be inspected ({_reason(exc)})")
+                    if inner != Path(rel) and not stat.S_ISDIR(m):
+                        fail(f"{inner} in it is a file where the {what} keeps a folder: move "
+                             "it away or give another folder")
+                    if inner == Path(rel) and not stat.S_ISREG(m):
+                        fail(f"{inner} in it is not a regular file, and the {what} writes "
+                             "one there: move it away or give another folder")
         for t in targets:
             for source in self._inputs:
                 if _same(t, source):

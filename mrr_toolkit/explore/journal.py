@@ -57,8 +57,10 @@ def journal_cells(folder: Path, digest: str | None = None) -> Iterator[list[str]
     if not path.exists():
         return
     columns = CandidateResult.columns()
-    with open(path, encoding="utf-8", newline="") as fh:
-        _check(path, fh.readline(), digest)
+    # Bytes that are not UTF-8 (a damaged file) become U+FFFD: their rows do not parse and
+    # are left out, as a torn row is.
+    with open(path, encoding="utf-8", errors="replace", newline="") as fh:
+        _check(path, fh.readline(4096), digest)
         reader = csv.reader(_complete_lines(fh))
         if tuple(next(reader, ())) != columns:
             return
@@ -88,9 +90,20 @@ class Journal:
     def __init__(self, folder: Path, digest: str, resume: bool = False,
                  seen: Callable[[CandidateResult], None] | None = None):
         self.path = folder / NAME
-        if resume and self.path.exists():  # refuse another spec's journal before any write
-            with open(self.path, encoding="utf-8", newline="") as fh:
-                _check(self.path, fh.readline(), digest)
+        if self.path.exists() or self.path.is_symlink():
+            # Only a journal is ever replaced (with --fresh too): a user's file of that name,
+            # or the spec itself, is refused before any write; a resumed one must be this
+            # spec's. A FIFO or a folder is not opened at all.
+            if not self.path.is_file():
+                raise InputFileError(self.path, "is not a regular file, so not an exploration "
+                                                "journal: move it away or use another output "
+                                                "folder")
+            try:
+                with open(self.path, encoding="utf-8", errors="replace", newline="") as fh:
+                    first = fh.readline(4096)
+            except OSError:
+                first = ""
+            _check(self.path, first, digest if resume else None)
         clean_stale_temporaries(folder, NAME)  # a rewrite cut short by a kill
         tmp = folder / f".{NAME}.{os.getpid()}.rewrite.mrr-tmp"
         with open(tmp, "w", encoding="utf-8", newline="") as out:

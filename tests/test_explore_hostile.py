@@ -1,0 +1,93 @@
+"""`mrr-config explore` against hostile folders: a user's file where the journal goes, the spec
+as the journal, a FIFO or folder in its place, a damaged journal, members of the output that
+are folders, a dangling symlink, an empty path, bad options. Each is one line, exit 2, and
+leaves the user's files as they were."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from conftest import run_script
+from test_explore import SMALL, write_spec
+
+
+@pytest.fixture()
+def spec(tmp_path):
+    return write_spec(tmp_path, {**SMALL, "slots": SMALL["slots"][:1]})
+
+
+def _one_line_refusal(r, *needles):
+    assert r.code == 2, r.out + r.err
+    lines = [x for x in r.err.splitlines() if "error" in x]
+    assert len(lines) == 1 and "Traceback" not in r.err, r.err
+    for n in needles:
+        assert n in lines[0], lines[0]
+
+
+def test_a_users_file_named_like_the_journal_is_never_replaced(tmp_path, spec):
+    out = tmp_path / "u"
+    out.mkdir()
+    (out / "journal.csv").write_text("precious\n", encoding="utf-8")
+    for extra in ([], ["--fresh"]):
+        r = run_script(["explore", str(spec), "-o", str(out), *extra])
+        _one_line_refusal(r, "journal.csv", "not an exploration journal")
+        assert (out / "journal.csv").read_text(encoding="utf-8") == "precious\n"
+
+
+def test_the_spec_itself_as_the_journal_is_refused(tmp_path, spec):
+    out = tmp_path / "s"
+    out.mkdir()
+    inside = out / "journal.csv"
+    inside.write_bytes(spec.read_bytes())
+    r = run_script(["explore", str(inside), "-o", str(out), "--fresh"])
+    _one_line_refusal(r, "journal.csv")
+    assert inside.read_bytes() == spec.read_bytes()
+
+
+@pytest.mark.parametrize("kind", ["fifo", "folder"])
+def test_a_journal_that_is_not_a_file_is_refused_without_opening_it(tmp_path, spec, kind):
+    out = tmp_path / kind
+    out.mkdir()
+    if kind == "fifo":
+        os.mkfifo(out / "journal.csv")  # opening it would block
+    else:
+        (out / "journal.csv").mkdir()
+    _one_line_refusal(run_script(["explore", str(spec), "-o", str(out)]), "journal.csv")
+
+
+def test_a_damaged_journal_resumes_with_what_it_can_read(tmp_path, spec):
+    out = tmp_path / "g"
+    assert run_script(["explore", str(spec), "-o", str(out)]).code == 0
+    table = (out / "candidates.csv").read_bytes()
+    with open(out / "journal.csv", "ab") as fh:
+        fh.write(bytes(range(128, 256)) * 3)  # not UTF-8
+    (out / "candidates.csv").unlink()
+    r = run_script(["explore", str(spec), "-o", str(out)])
+    assert r.code == 0, r.err
+    assert (out / "candidates.csv").read_bytes() == table
+
+
+def test_an_output_member_that_is_a_folder_is_refused_before_any_work(tmp_path, spec):
+    out = tmp_path / "a"
+    (out / "candidates.csv").mkdir(parents=True)
+    r = run_script(["explore", str(spec), "-o", str(out)])
+    _one_line_refusal(r, "candidates.csv", "not a regular file")
+    assert not (out / "journal.csv").exists()  # refused before the screening
+
+
+def test_a_dangling_symlink_is_written_through_and_an_empty_path_refused(tmp_path, spec):
+    link = tmp_path / "dangling"
+    link.symlink_to(tmp_path / "target")
+    assert run_script(["explore", str(spec), "-o", str(link)]).code == 0
+    assert (tmp_path / "target" / "candidates.csv").is_file()
+    _one_line_refusal(run_script(["explore", str(spec), "-o", ""]), "empty path")
+
+
+@pytest.mark.parametrize("option", [["--workers", "0"], ["--workers", "1000000000"],
+                                    ["--scheduler", "foo"]])
+def test_bad_options_leave_no_folder_behind(tmp_path, spec, option):
+    out = tmp_path / "w"
+    _one_line_refusal(run_script(["explore", str(spec), "-o", str(out), *option]), option[0])
+    assert not out.exists()
