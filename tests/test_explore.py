@@ -427,3 +427,19 @@ def test_the_table_is_sorted_from_disk_in_memory_that_does_not_grow_with_the_row
     assert numbers == list(range(0, 60000, 3))
     per_row = (big - small) / 18000
     assert per_row < 100, (small, big, per_row)
+
+
+@pytest.mark.parametrize("name", ["arm5_2kg", "planar_10kg"])
+def test_the_example_specs_load_and_list_at_least_ten_thousand_candidates(name):
+    """The README's examples: each spec is valid, and its plan (sampled, whole structures)
+    lists at least 10^4 distinct candidates of its space."""
+    from mrr_toolkit.explore.space import space_size, structures
+    from mrr_toolkit.explore.spec import load_spec
+    from mrr_toolkit.resources import urdf_dir
+
+    spec = load_spec(urdf_dir() / "explore" / f"{name}.yaml")
+    joints = frozenset(n for n in spec.catalog().names()
+                       if spec.catalog().raw(n).get("kind") == "joint")
+    listed = [n for s in structures(spec, joints) for n in s.candidates]
+    assert len(listed) == len(set(listed)) >= 10 ** 4
+    assert all(0 <= n < space_size(spec) for n in listed)
