@@ -53,23 +53,28 @@ def _read_run(path: Path) -> Iterator[list[str]]:
 
 def sorted_cells(folder: Path, runs_dir: Path | None = None) -> Iterator[list[str]]:
     """The cells of every journal row of ``folder``, by candidate number (runs of
-    :data:`RUN_ROWS` sorted rows spilled to ``runs_dir`` and merged; see the module
-    docstring). A number the journal holds twice (it does not, see :class:`~.journal.Journal`)
-    would come twice."""
+    :data:`RUN_ROWS` sorted rows spilled to ``runs_dir``, by default a temporary folder in
+    ``folder`` removed at the end, and merged; see the module docstring). A number the journal
+    holds twice (it does not, see :class:`~.journal.Journal`) would come twice."""
+    if runs_dir is None:
+        with tempfile.TemporaryDirectory(prefix=f".{_RUNS}.{os.getpid()}.", suffix=_SUFFIX,
+                                         dir=folder) as tmp:
+            yield from sorted_cells(folder, Path(tmp))
+        return
     runs: list[Path] = []
     chunk: list[list[str]] = []
     for cells in journal_cells(folder):
         chunk.append(cells)
         if len(chunk) >= RUN_ROWS:
             chunk.sort(key=_number)
-            runs.append(_write_run(runs_dir or folder, chunk))
+            runs.append(_write_run(runs_dir, chunk))
             chunk = []
     chunk.sort(key=_number)
     if not runs:
         yield from chunk
         return
     if chunk:
-        runs.append(_write_run(runs_dir or folder, chunk))
+        runs.append(_write_run(runs_dir, chunk))
     del chunk
     yield from heapq.merge(*(_read_run(p) for p in runs), key=_number)
 
