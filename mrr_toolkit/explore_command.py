@@ -25,7 +25,10 @@ def explore_command(args) -> int:
     from .progress import Bar  # noqa: PLC0415
 
     quiet = getattr(args, "quiet", False)
+    from .explore.space import method_of  # noqa: PLC0415
+
     spec = load_spec(args.spec)
+    method_of(spec)  # a space too large to enumerate is refused before any folder is made
     if not args.output:
         raise OutputFileError(args.output, "-o: empty path: give a folder for the exploration")
     folder = Path(args.output)

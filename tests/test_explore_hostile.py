@@ -91,3 +91,16 @@ def test_bad_options_leave_no_folder_behind(tmp_path, spec, option):
     out = tmp_path / "w"
     _one_line_refusal(run_script(["explore", str(spec), "-o", str(out), *option]), option[0])
     assert not out.exists()
+
+
+@pytest.mark.parametrize("change,needle", [
+    ({"joints": {"min": 5, "max": 5}}, "joints.min"),
+    ({"search": {"method": "enumerate"}, "slots": [SMALL["slots"][1]] * 9}, "search.method"),
+])
+def test_a_space_that_cannot_be_run_is_refused_before_any_work(tmp_path, change, needle):
+    """Five joints from two slots, or 1.3e8 candidates to enumerate, are one line at once
+    (not an empty table, nor hours of planning)."""
+    spec = write_spec(tmp_path, {**SMALL, **change})
+    out = tmp_path / "x"
+    _one_line_refusal(run_script(["explore", str(spec), "-o", str(out)]), needle)
+    assert not out.exists()

@@ -27,7 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .spec import ExploreSpec
+from ..errors import ConfigError
+from .spec import ENUMERATE_MAX, ExploreSpec
 
 #: One slot's choice: None (empty) or (module type, mount index, override index).
 Choice = tuple[str, int, int] | None
@@ -117,6 +118,11 @@ def method_of(spec: ExploreSpec) -> tuple[str, str]:
     """(``enumerate`` or ``sample``, the reason in one sentence)."""
     total = space_size(spec)
     if spec.search.method == "enumerate":
+        if total > ENUMERATE_MAX:
+            raise ConfigError(spec.source, "search.method", "enumerate",
+                              f"the space holds {total:.3g} candidates, more than the "
+                              f"{ENUMERATE_MAX:.0e} one run enumerates: use method sample "
+                              "(or auto)")
         return "enumerate", f"the spec asks to enumerate all {total} candidates"
     if spec.search.method == "sample":
         return "sample", (f"the spec asks to sample {spec.search.samples} of {total} candidates")

@@ -56,6 +56,10 @@ from ..schema import Fields, load_yaml
 METHODS = ("auto", "enumerate", "sample")
 
 
+#: The most candidates one exploration enumerates, and samples (a larger space is sampled).
+ENUMERATE_MAX = 10 ** 7
+SAMPLES_MAX = 10 ** 7
+
 @dataclass(frozen=True)
 class Slot:
     """One position of the chain: the module types, mountings and datasheet overrides it may
@@ -240,6 +244,9 @@ def parse_spec(data, source: str, folder: Path | None = None) -> ExploreSpec:
     joints_max = _whole(jf, "max", 64, 1, 64)
     if joints_min > joints_max:
         jf.fail("max", joints_max, f"must be >= joints.min = {joints_min}")
+    if joints_min > len(slots):
+        jf.fail("min", joints_min, f"must be <= the {len(slots)} slots of the spec (each holds "
+                                   "at most one joint module)")
     jf.finish()
     payload = top.raw("payload", None)
     if payload is not None and not isinstance(payload, Mapping):
@@ -269,7 +276,7 @@ def parse_spec(data, source: str, folder: Path | None = None) -> ExploreSpec:
     if method not in METHODS:
         sf.fail("method", method, f"expected one of {', '.join(METHODS)}")
     search = Search(method, _whole(sf, "enumerate_max", 20000, 1, 10 ** 9),
-                    _whole(sf, "samples", 10000, 1, 10 ** 8), _whole(sf, "seed", 0, 0, 2 ** 32 - 1))
+                    _whole(sf, "samples", 10000, 1, SAMPLES_MAX), _whole(sf, "seed", 0, 0, 2 ** 32 - 1))
     sf.finish()
     vf = top.sub("verify", {})
     best = _whole(vf, "best", 5, 0, 1000)
