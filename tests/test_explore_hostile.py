@@ -104,3 +104,25 @@ def test_a_space_that_cannot_be_run_is_refused_before_any_work(tmp_path, change,
     out = tmp_path / "x"
     _one_line_refusal(run_script(["explore", str(spec), "-o", str(out)]), needle)
     assert not out.exists()
+
+
+def test_damaged_rows_of_the_journal_are_evaluated_again_not_trusted(tmp_path, spec):
+    import csv
+    import io
+
+    out = tmp_path / "j"
+    assert run_script(["explore", str(spec), "-o", str(out)]).code == 0
+    table = (out / "candidates.csv").read_bytes()
+    lines = (out / "journal.csv").read_text(encoding="utf-8").splitlines(keepends=True)
+    header = next(csv.reader([lines[1]]))
+    row = next(csv.reader([lines[2]]))
+    row[header.index("mass")] = "-1"
+    row[header.index("accuracy_margin")] = "nan"
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerow(row)  # well-formed: only its values lie
+    lines[2] = buf.getvalue()
+    (out / "journal.csv").write_text("".join(lines), encoding="utf-8")
+    (out / "candidates.csv").unlink()
+    r = run_script(["explore", str(spec), "-o", str(out)])
+    assert r.code == 0, r.err
+    assert (out / "candidates.csv").read_bytes() == table  # the damaged row was redone

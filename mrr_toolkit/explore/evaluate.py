@@ -84,19 +84,33 @@ class CandidateResult:
 
     @classmethod
     def from_row(cls, row: dict) -> CandidateResult:
-        """A result read back from a CSV row (strings), as written by :func:`csv_cells`."""
+        """A result read back from a CSV row (strings), as written by :func:`csv_cells`; a
+        row :func:`csv_cells` cannot have written (a damaged journal) is a ValueError: counts
+        are whole numbers >= 0, a float is finite or empty, a flag true or false, a mass or a
+        margin not negative, the id that of the number."""
         kinds = {f.name: f.type for f in fields(cls)}
         out = {}
         for k, v in row.items():
             t = kinds[k]
             if t == "int":
+                if not v.isdigit():
+                    raise ValueError(f"{k} = {v!r}: not a whole number >= 0")
                 out[k] = int(v)
             elif t == "float":
                 out[k] = float(v) if v != "" else math.nan
+                if not math.isfinite(out[k]) and v != "":
+                    raise ValueError(f"{k} = {v!r}: written finite or empty")
             elif t == "bool":
+                if v not in ("true", "false"):
+                    raise ValueError(f"{k} = {v!r}: not true or false")
                 out[k] = v == "true"
             else:
                 out[k] = v
+        for k in ("mass", "reach", "bound", "smallest_target", "accuracy_margin"):
+            if out.get(k, 0.0) < 0:
+                raise ValueError(f"{k} = {out[k]!r}: negative")
+        if out.get("id") != candidate_id(out.get("number", -1)):
+            raise ValueError(f"id = {out.get('id')!r}: not the id of its number")
         return cls(**out)
 
 
