@@ -126,3 +126,11 @@ def test_damaged_rows_of_the_journal_are_evaluated_again_not_trusted(tmp_path, s
     r = run_script(["explore", str(spec), "-o", str(out)])
     assert r.code == 0, r.err
     assert (out / "candidates.csv").read_bytes() == table  # the damaged row was redone
+
+
+@pytest.mark.parametrize("name", ["../../etc/x", "<script>", "1st", "a" * 65])
+def test_a_spec_name_that_no_robot_can_have_is_refused_when_read(tmp_path, name):
+    spec = write_spec(tmp_path, {**SMALL, "name": name})
+    out = tmp_path / "n"
+    _one_line_refusal(run_script(["explore", str(spec), "-o", str(out)]), "name")
+    assert not out.exists()

@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -186,6 +187,9 @@ def parse_spec(data, source: str, folder: Path | None = None) -> ExploreSpec:
     """Check a spec mapping; every error names ``source`` and the field path."""
     top = Fields(data, source)
     name = top.string("name")
+    if not re.match(r"^[A-Za-z][A-Za-z0-9_]*$", name) or len(name) > 64:
+        top.fail("name", name, "must start with a letter and hold only letters, digits and _ "
+                               "(at most 64): each candidate is a robot named after it")
     description = top.raw("description", "")
     if not isinstance(description, str):
         top.fail("description", description, "expected a string")
