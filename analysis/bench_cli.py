@@ -125,7 +125,10 @@ def _autogroup() -> bool | None:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--rounds", type=int, default=15, help="paired rounds of --help")
-    parser.add_argument("--samples", type=int, default=8, help="drawn samples of verify")
+    parser.add_argument("--samples", type=int, default=16,
+                        help="drawn samples of verify (16: two workers start and prepare "
+                             "their setup once, about 0.15 s, which 8 samples of 0.19 s each "
+                             "do not amortise)")
     parser.add_argument("--duration", type=float, default=None,
                         help="simulated time of each run [s] (default: the scenario's, 18 s)")
     parser.add_argument("--repeat", type=int, default=3,
