@@ -97,7 +97,7 @@ def test_a_robot_of_49_modules_is_refused_with_its_cost_unless_raised(cli, tmp_p
                                               for k in range(48)]
     path = write_yaml(tmp_path / "long.yaml", data)
     result = cli(["build", str(path)])
-    _one_line(result, BAD, "at most 24 modules", "--max-modules", "GB")
+    _one_line(result, BAD, "at most 24 modules", "--max-modules", "bounds would take about")
     assert cli(["build", str(path), "--max-modules", "60"]).code == 0
 
 
