@@ -489,12 +489,20 @@ def _design_on_envelope(problem, robot, i, channels, pairs, triples, M, rate, ta
             tried[idx] = (ok, gains, trial, closed)
         return tried[idx]
 
-    # The envelope shrinks as lambda grows: bisect for the least lambda that meets the target.
+    # The envelope mostly shrinks as lambda grows: bisect for the least lambda that meets the
+    # target. It need not (the robust terms and the sensor's lag grow with the loop too), so a
+    # ceiling whose certificate closes but misses the target is not the end: every other lambda
+    # below it is tried. (One that does not close at the ceiling is not tried lower: each such
+    # attempt costs the fixed point's every pass.)
     top = len(_LAMBDA_FRACTIONS) - 1
     ok, _, _, closed = attempt(top)
+    hi = top
     if not ok:
-        return None, closed
-    lo, hi = -1, top
+        hi = next((idx for idx in range(top - 2, -1, -2) if attempt(idx)[0]), None) \
+            if closed else None
+        if hi is None:
+            return None, closed
+    lo = -1
     while hi - lo > 1:
         mid = (lo + hi) // 2
         if attempt(mid)[0]:
@@ -526,7 +534,10 @@ def _reach(robot, reference, rate, variant, sensors, sensor_models, initial_erro
                              sensor_models, payload_change)
     except InfeasibleError:
         return math.inf
-    return max(j.predicted_bound for j in best.joints) if best.certified else math.inf
+    # A design keeps its envelope within 1 - 2 MARGIN of the target: the target that is
+    # reachable is the envelope over that.
+    return (max(j.predicted_bound for j in best.joints) / (1.0 - 2 * MARGIN) if best.certified
+            else math.inf)
 
 
 def _unreachable(joint: str, rate: float, target: float, reach: float) -> InfeasibleError:

@@ -194,3 +194,15 @@ def test_sensor_load_is_what_a_module_on_top_changes_below():
     q = np.zeros(3)
     start = three.sensor_torques(q, q, np.full(3, (math.pi / 3) ** 2))
     assert np.all([s.max_torque >= abs(v) - 1e-9 for s, v in zip(a, start)])
+
+
+def test_the_smallest_certified_target_quoted_is_one_the_design_meets():
+    """The envelope design refuses a target below the robot's reach and quotes the reach; that
+    quoted target is then designed and certified (the design's 10 % margin is allowed for)."""
+    model = RobotModel.from_config(load_robot("paper_planar3"))
+    with pytest.raises(InfeasibleError) as info:
+        derive_bounds(model, preset="auto", target_error=1e-5, duration=3.0)
+    reach = info.value.smallest
+    assert reach is not None and reach > 1e-5 and f"{reach:.2g}" in str(info.value)
+    b = derive_bounds(model, preset="auto", target_error=reach, duration=3.0)
+    assert b.certified and max(j.predicted_bound for j in b.joints) <= reach
