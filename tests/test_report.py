@@ -15,6 +15,7 @@ a failure.
 
 from __future__ import annotations
 
+import contextlib
 import html.parser
 import json
 import math
@@ -790,33 +791,39 @@ def _chromium():
     return sync_playwright, Error, exe
 
 
-@pytest.mark.browser
-def test_page_renders_in_chromium_without_errors(planar):
+@contextlib.contextmanager
+def _page_at_1280():
+    """A Chromium page 1280 x 900 px (a skip, or a failure under MRR_REQUIRE_BROWSER, when
+    Chromium is missing or does not start); the browser closes after the block."""
     sync_playwright, Error, exe = _chromium()
-    uri = (planar[0] / "report.html").resolve().as_uri()
     with sync_playwright() as pw:
         try:
             browser = pw.chromium.launch(executable_path=exe, args=CHROMIUM_ARGS)
         except Error as exc:
             _need(f"Chromium at {exe} does not start: {str(exc).splitlines()[0]}")
         try:
-            page = browser.new_page(viewport={"width": 1280, "height": 900})
-            problems, requested = [], []
-            page.on("console", lambda m: problems.append(m.text) if m.type in ("error",
-                                                                                 "warning")
-                    else None)
-            page.on("pageerror", lambda e: problems.append(str(e)))
-            page.on("request", lambda r: requested.append(r.url))
-            page.goto(uri)
-            page.wait_for_load_state("load")
-            sizes = page.evaluate("() => [...document.querySelectorAll('figure svg')].map("
-                                  "s => [s.closest('figure').id, s.getBoundingClientRect().width,"
-                                  " s.getBoundingClientRect().height])")
-            tables = page.evaluate("() => document.querySelectorAll('table').length")
-            verdict = page.locator(".badge").inner_text()
-            wide = page.evaluate(TOO_WIDE)
+            yield browser.new_page(viewport={"width": 1280, "height": 900})
         finally:
             browser.close()
+
+
+@pytest.mark.browser
+def test_page_renders_in_chromium_without_errors(planar):
+    uri = (planar[0] / "report.html").resolve().as_uri()
+    with _page_at_1280() as page:
+        problems, requested = [], []
+        page.on("console", lambda m: problems.append(m.text) if m.type in ("error", "warning")
+                else None)
+        page.on("pageerror", lambda e: problems.append(str(e)))
+        page.on("request", lambda r: requested.append(r.url))
+        page.goto(uri)
+        page.wait_for_load_state("load")
+        sizes = page.evaluate("() => [...document.querySelectorAll('figure svg')].map("
+                              "s => [s.closest('figure').id, s.getBoundingClientRect().width,"
+                              " s.getBoundingClientRect().height])")
+        tables = page.evaluate("() => document.querySelectorAll('table').length")
+        verdict = page.locator(".badge").inner_text()
+        wide = page.evaluate(TOO_WIDE)
     assert wide == {"width": 1280, "scroll": 1280, "past": [], "tables": []}
     assert problems == []
     assert requested == [uri]  # nothing fetched but the page itself
@@ -830,20 +837,11 @@ def test_page_renders_in_chromium_without_errors(planar):
 @pytest.mark.browser
 def test_a_six_joint_report_fits_1280_px(arm6):
     """The widest tables (13 datasheet columns, six joints' sweep and gains) fit at 1280 px."""
-    sync_playwright, Error, exe = _chromium()
-    with sync_playwright() as pw:
-        try:
-            browser = pw.chromium.launch(executable_path=exe, args=CHROMIUM_ARGS)
-        except Error as exc:
-            _need(f"Chromium at {exe} does not start: {str(exc).splitlines()[0]}")
-        try:
-            page = browser.new_page(viewport={"width": 1280, "height": 900})
-            page.goto((arm6[0] / "report.html").resolve().as_uri())
-            page.wait_for_load_state("load")
-            wide = page.evaluate(TOO_WIDE)
-            badge = page.locator(".badge").inner_text()
-        finally:
-            browser.close()
+    with _page_at_1280() as page:
+        page.goto((arm6[0] / "report.html").resolve().as_uri())
+        page.wait_for_load_state("load")
+        wide = page.evaluate(TOO_WIDE)
+        badge = page.locator(".badge").inner_text()
     assert wide == {"width": 1280, "scroll": 1280, "past": [], "tables": []}
     assert badge == "NOT CERTIFIED"
 
