@@ -135,6 +135,13 @@ FRICTION_NAMES = ("b", "f_c", "f_s", "f_tau")
 FRICTION_UNITS = ("N m s/rad", "N m", "N m", "s^2/rad^2")
 
 
+#: omega_q [1/rad] of a datasheet that does not give one: friction that varies with position
+#: up to 20 times per radian of the joint (a harmonic drive's first orders on a 1-3 rad move).
+DEFAULT_SPATIAL_FREQUENCY = 20.0
+#: The largest omega_q [1/rad] a datasheet may give.
+SPATIAL_FREQUENCY_MAX = 1e4
+
+
 @dataclass(frozen=True)
 class FrictionSpec:
     """Nominal friction (the controller's model), the box the true values lie in, and rho_f.
@@ -143,12 +150,16 @@ class FrictionSpec:
         nominal: the values the controller uses (hat b, hat f_c, hat f_s, hat f_tau).
         low, high: the range of the true values, per parameter.
         rho_f: bound on the non-parametric friction |f_q(q, qd)| of eq. (6) [N m].
+        spatial_frequency: omega_q [1/rad]: the true parameters vary with the joint's position
+            no faster than omega_q times their half-range, and f_q no faster than omega_q rho_f
+            (the simulated friction's position dependence is sinusoidal, up to this frequency).
     """
 
     nominal: FrictionParams
     low: FrictionParams
     high: FrictionParams
     rho_f: float
+    spatial_frequency: float = DEFAULT_SPATIAL_FREQUENCY
 
 
 @dataclass(frozen=True)
@@ -423,10 +434,12 @@ def _parse_friction(f: Fields) -> FrictionSpec:
                 f"the nominal {k} = {float(value):g} lies outside its range [{lo:g}, {hi:g}] "
                 f"[{u}]: the nominal must be within the range")
     rho_f = f.number("rho_f", low=0, high=FRICTION_MAX, unit="N m")
+    omega = f.number("spatial_frequency", default=DEFAULT_SPATIAL_FREQUENCY, low=0,
+                     high=SPATIAL_FREQUENCY_MAX, unit="1/rad")
     f.finish()
     low = FrictionParams(*(r[0] for r in ranges))
     high = FrictionParams(*(r[1] for r in ranges))
-    return FrictionSpec(nominal, low, high, rho_f)
+    return FrictionSpec(nominal, low, high, rho_f, omega)
 
 
 def _parse_sensor(f: Fields) -> SensorSpec:

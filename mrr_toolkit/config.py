@@ -25,8 +25,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
-from .catalog import (Catalog, Datasheet, Frame, Inertial, Kind, check_inertia, inertia_values,
-                      load_catalog, parse_datasheet, parse_frame)
+from .catalog import (DEFAULT_SPATIAL_FREQUENCY, Catalog, Datasheet, Frame, Inertial, Kind,
+                      check_inertia, inertia_values, load_catalog, parse_datasheet, parse_frame)
 from .errors import LimitError
 from .limits import GRAVITY_MAX, LENGTH_MAX, MASS_MAX, bounds_cost, current, human_bytes
 from .schema import Fields, deep_merge, load_yaml
@@ -230,6 +230,10 @@ def _parse_module(entry, index: int, source: str, catalog: Catalog,
             f.fail(f"overrides.{forbidden}", overrides[forbidden], "the kind of a module cannot "
                                                                    "be overridden")
     raw = catalog.raw(type_name)
+    fr = raw.get("friction") if isinstance(raw, Mapping) else None
+    if isinstance(fr, Mapping) and "spatial_frequency" not in fr:
+        # An optional datasheet field: an instance may give it where its catalogue entry does not.
+        raw = {**raw, "friction": {**fr, "spatial_frequency": DEFAULT_SPATIAL_FREQUENCY}}
     merged = deep_merge(raw, overrides, source, f"{path}.overrides")
 
     def origin(keys: tuple) -> tuple:

@@ -61,6 +61,7 @@ def paper_friction(spec, freq: float = 10.0, fq_freq: float = 3.0) -> TrueFricti
     f_q = rho_f sin(3 q). For the paper's modules this is exactly the paper's friction."""
     low, high = spec.low.as_array(), spec.high.as_array()
     mid, half = 0.5 * (low + high), 0.5 * (high - low)
+    freq, fq_freq = (min(x, spec.spatial_frequency) for x in (freq, fq_freq))
     return TrueFriction(tuple(mid), tuple(half), (freq,) * 4, (0.0,) * 4, spec.rho_f, fq_freq,
                         0.0)
 

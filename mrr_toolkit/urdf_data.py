@@ -12,7 +12,8 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
-from .catalog import (Frame, FrictionParams, FrictionSpec, Geometry, Inertial, JointModule,
+from .catalog import (DEFAULT_SPATIAL_FREQUENCY, Frame, FrictionParams, FrictionSpec, Geometry,
+                      Inertial, JointModule,
                       JointSpec, RotorSpec, SensorSpec)
 from .config import check_module_count
 from .errors import InputFileError
@@ -58,7 +59,8 @@ def joint_module_from_dict(d: dict) -> JointModule:
                            "misalignment_axis": _tuple(d["rotor"]["misalignment_axis"])}),
         gear_ratio=float(d["gear_ratio"]), motor_torque_limit=float(d["motor_torque_limit"]),
         friction=FrictionSpec(FrictionParams(**fr["nominal"]), FrictionParams(**fr["low"]),
-                              FrictionParams(**fr["high"]), float(fr["rho_f"])),
+                              FrictionParams(**fr["high"]), float(fr["rho_f"]),
+                              float(fr.get("spatial_frequency", DEFAULT_SPATIAL_FREQUENCY))),
         sensor=SensorSpec(**d["sensor"]))
 
 

@@ -219,6 +219,13 @@ def friction_outside_datasheet(robot: RobotModel, friction) -> list[str]:
             if a < lo[p] - 1e-12 or b > hi[p] + 1e-12:
                 reasons.append(f"{name}: true {names[p]} varies over [{a:.4g}, {b:.4g}], outside "
                                f"the datasheet range [{lo[p]:.4g}, {hi[p]:.4g}] the bounds assume")
+        omega = sheet.friction.spatial_frequency
+        fast = max([abs(w) for w, a in zip(f.freq, f.amp) if a != 0]
+                   + ([abs(f.fq_freq)] if f.fq_amp != 0 else []), default=0.0)
+        if fast > omega * (1 + 1e-12):
+            reasons.append(f"{name}: true friction varies with position at {fast:.4g} per rad, "
+                           f"faster than the datasheet's spatial_frequency {omega:.4g} per rad "
+                           "the bounds assume")
         if abs(f.fq_amp) > sheet.friction.rho_f + 1e-12:
             reasons.append(f"{name}: true |f_q| reaches {abs(f.fq_amp):.4g} N m, above rho_f = "
                            f"{sheet.friction.rho_f:.4g} N m")
@@ -288,7 +295,8 @@ def check_run(setup: Setup, run: SimResult, friction=None) -> tuple[list, list]:
 def draw_friction(setup: Setup, rng: np.random.Generator) -> tuple:
     """True friction drawn within each datasheet range (scaled by the scenario's range_scale):
     a random mean, an amplitude that keeps the parameter in range, a random spatial frequency
-    (1-20 per rad) and phase; f_q within +-rho_f."""
+    (1 per rad up to the datasheet's ``spatial_frequency``) and phase; f_q within +-rho_f (up
+    to 10 per rad)."""
     out = []
     s = setup.scenario
     for sheet in setup.robot.modules:
@@ -298,9 +306,12 @@ def draw_friction(setup: Setup, rng: np.random.Generator) -> tuple:
         lo, hi = np.maximum(mid - half, 0.0), mid + half
         mean = rng.uniform(lo, hi)
         amp = rng.uniform(0, np.minimum(mean - lo, hi - mean))
-        out.append(TrueFriction(tuple(mean), tuple(amp), tuple(rng.uniform(1, 20, 4)),
+        omega = fs.spatial_frequency
+        out.append(TrueFriction(tuple(mean), tuple(amp),
+                                tuple(rng.uniform(min(1.0, omega), omega, 4)),
                                 tuple(rng.uniform(0, 2 * math.pi, 4)),
-                                float(rng.uniform(0, fs.rho_f)), float(rng.uniform(1, 10)),
+                                float(rng.uniform(0, fs.rho_f)),
+                                float(rng.uniform(min(1.0, omega), min(10.0, omega))),
                                 float(rng.uniform(0, 2 * math.pi))))
     return tuple(out)
 

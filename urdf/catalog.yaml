@@ -4,7 +4,10 @@
 # angles [rad], joint velocity [rad/s], joint effort [N m] (link side).
 # Motor-side quantities (the paper's eq. 1-4 are written on the motor side): motor torque limit and
 # friction parameters are torques at the rotor [N m]; friction is a function of the *joint*
-# velocity, so b is [N m s/rad], f_tau [s^2/rad^2].
+# velocity, so b is [N m s/rad], f_tau [s^2/rad^2]. friction.spatial_frequency [1/rad] (optional,
+# default 20): the true parameters vary with the joint's position no faster than this times their
+# half-range, f_q no faster than this times rho_f; the certificate uses it to bound how fast
+# friction changes, and the simulated friction varies with position up to it.
 # Torque sensor: full_scale and noise (standard deviation) in [N m] at the link side; ripple and
 # nonlinearity as fractions (0.05 = 5 %); delay [s]; resolution (quantisation step) [N m].
 #
