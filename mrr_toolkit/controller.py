@@ -30,7 +30,7 @@ from numba import njit
 
 from .bounds import BoundsReport, JointBounds
 from .catalog import JointModule
-from .friction import parameter_split
+from .friction import parameter_split, projection_box
 
 VARIANTS = ("paper", "no-sensor", "pd")
 
@@ -38,9 +38,10 @@ VARIANTS = ("paper", "no-sensor", "pd")
 #: scalars: M_i, gamma_i, lambda, rho_f, eps, k, use_sensor, robust, hat b, f_c, f_s, f_tau
 (S_M, S_GAMMA, S_LAMBDA, S_RHO_F, S_EPS, S_K, S_USE_SENSOR, S_ROBUST, S_B, S_FC, S_FS,
  S_FTAU) = range(12)
-#: per regressor entry n (row n of ``friction``): rho_n, eps_pn, projection bound
-F_RHO, F_EPS, F_BOUND = range(3)
-F_WIDTH = 3
+#: per regressor entry n (row n of ``friction``): rho_n, eps_pn, and the projection box of
+#: k int(Y r): [hat F_n - high_n, hat F_n - low_n] (the estimate stays in the datasheet box)
+F_RHO, F_EPS, F_LOWER, F_UPPER = range(4)
+F_WIDTH = 4
 #: per coupling channel (row of ``channels``): weight, rho, eps, adaptation gain, bound
 C_W, C_RHO, C_EPS, C_K, C_BOUND = range(5)
 C_WIDTH = 5
@@ -54,7 +55,8 @@ class ModuleParams:
         name: the joint.
         scalars: (12,) M_i, gamma_i, lambda, rho_f_total, eps, k, use_sensor, robust, hat b,
             hat f_c, hat f_s, hat f_tau.
-        friction: (4, 3) per regressor entry: rho_n, eps_pn, projection bound of k int(Y r).
+        friction: (4, 4) per regressor entry: rho_n, eps_pn, and the projection box of
+            k int(Y r) (:func:`mrr_toolkit.friction.projection_box`).
         channels: (C, 5) coupling channels: weight w, rho, eps, adaptation gain, projection bound.
     """
 
@@ -70,12 +72,13 @@ def module_params(sheet: JointModule, jb: JointBounds, variant: str = "paper") -
         raise ValueError(f"variant {variant!r}: expected one of {', '.join(VARIANTS)}")
     g = jb.gains
     nom = sheet.friction.nominal
-    _, rho_p, F_max = parameter_split(sheet.friction)
+    _, rho_p, _ = parameter_split(sheet.friction)
+    lower, upper = projection_box(sheet.friction)
     scalars = np.array([jb.M, sheet.gear_ratio, g.lam, jb.rho["rho_f"], g.eps, g.k,
                         0.0 if variant != "paper" else 1.0,
                         1.0 if variant in ("paper", "no-sensor") else 0.0,
                         nom.b, nom.f_c, nom.f_s, nom.f_tau])
-    friction = np.column_stack([rho_p, np.asarray(g.eps_p, float), F_max])
+    friction = np.column_stack([rho_p, np.asarray(g.eps_p, float), lower, upper])
     rows = []
     for ch in jb.channels:
         if ch.group == "D":
@@ -135,12 +138,11 @@ def module_step(scalars, friction, channels, n_channels, state, q, qd, tau_s, q_
             else:
                 y = -hfs * qd * qd * ex * sg
             row = F_WIDTH * nn
-            rho, eps_p, bound = friction[row + F_RHO], friction[row + F_EPS], \
-                friction[row + F_BOUND]
+            rho, eps_p = friction[row + F_RHO], friction[row + F_EPS]
+            lower, upper = friction[row + F_LOWER], friction[row + F_UPPER]
             u_v = -rho * _sat(y * r / eps_p) if eps_p < np.inf else 0.0
             s = state[nn] + y * r * dt
-            lim = bound / k
-            state[nn] = min(max(s, -lim), lim)
+            state[nn] = min(max(s, lower / k), upper / k)
             tau += y * (-k * state[nn] + u_v)
         for c in range(n_channels):
             row = C_WIDTH * c
@@ -155,14 +157,14 @@ def module_step(scalars, friction, channels, n_channels, state, q, qd, tau_s, q_
 
 
 #: Column layout of a packed module row (see :meth:`DistributedController.packed`).
-P_SCALARS, P_FRICTION, P_CHANNELS = 0, 12, 24
+P_SCALARS, P_FRICTION, P_CHANNELS = 0, 12, 12 + 4 * F_WIDTH
 
 
 @njit(cache=True)
 def controller_step(P, C, state, q, qd, tau_s, q_d, qd_d, qdd_d, dt, out):
     """All module controllers for one sample; module i reads row i of everything only.
 
-    ``P`` (n, 24 + 5 C + 2): per module its scalars, friction, channels, channel count and
+    ``P`` (n, 28 + 5 C + 2): per module its scalars, friction, channels, channel count and
     motor torque limit. The output is saturated at the limit.
     """
     for i in range(q.shape[0]):

@@ -66,6 +66,16 @@ def parameter_split(spec: FrictionSpec) -> tuple[np.ndarray, np.ndarray, np.ndar
     return nominal - mid, rho, F_max
 
 
+def projection_box(spec: FrictionSpec) -> tuple[np.ndarray, np.ndarray]:
+    """(lower, upper) (4,) [N m units of each parameter]: where the adaptive estimate k int(Y r)
+    of tilde F = hat F - F is kept, ``hat F - high`` to ``hat F - low``: the friction model
+    it completes (hat F less the estimate) stays in the datasheet box. A box that holds the
+    true value keeps the projection's Lyapunov property; it is never wider than the symmetric
+    +-F_max of :func:`parameter_split` and, for a nominal at an end of its range, half as wide."""
+    nominal, low, high = spec.nominal.as_array(), spec.low.as_array(), spec.high.as_array()
+    return nominal - high, nominal - low
+
+
 @functools.lru_cache(maxsize=256)
 def linearisation_remainder_bound(spec: FrictionSpec, n_v: int = 20001, n_tau: int = 101) -> float:
     """sup |R| [N m]: the part of eq. (4) that hat f + Y (F - hat F) misses, over the box and all qd.
@@ -101,7 +111,65 @@ def _stribeck_slope(f_s: float, f_tau: float) -> float:
     return f_s * math.sqrt(2.0 * max(f_tau, 0.0) / math.e)
 
 
-def window_bounds(spec: FrictionSpec, v_lo, v_hi, dv, n_split: int = 24):
+#: max over x >= 0 of |2 x (1 - x^2) exp(-x^2)| (x = sqrt(f_tau) v), rounded up: the slope of
+#: v^2 exp(-f_tau v^2) is at most this over sqrt(f_tau).
+_Y4_SLOPE = 0.5866
+
+
+def rate_bounds(spec: FrictionSpec, v_abs, a_abs):
+    """Bounds on how fast friction and its model change, for the smooth part of the envelope.
+
+    The true parameters and f_q vary with the joint's position no faster than ``omega_q =
+    spec.spatial_frequency`` [1/rad] times their half-range (rho_f for f_q).
+
+    Args:
+        v_abs, a_abs: (K,) bounds on |qd| [rad/s] and |qdd| [rad/s^2] over each sample.
+
+    Returns:
+        (visc_dot, sign_dot, hat_b, hat_sign, y_slope): visc_dot (K,) bounds |d/dt (b qd +
+        f_q)| [N m/s] (continuous through reversals); sign_dot (K,) bounds |d/dt sgn(qd) (f_c +
+        f_s exp(-f_tau qd^2))| on a same-sign stretch, for any parameters in the box; hat_b,
+        hat_sign [N m s/rad] bound the slopes of the nominal model's two parts in qd; y_slope
+        (4,) bounds |d Y_n / d qd| on a same-sign stretch (eq. 13; Y_2 = sgn is constant there).
+    """
+    v_abs, a_abs = np.asarray(v_abs, float), np.asarray(a_abs, float)
+    nom, lo, hi = spec.nominal, spec.low, spec.high
+    omega = spec.spatial_frequency
+    half = 0.5 * (spec.high.as_array() - spec.low.as_array())
+    # d/d f_tau of f_s exp(-f_tau v^2) = -f_s v^2 exp(-f_tau v^2), at most f_s / (e f_tau).
+    tau_gain = (hi.f_s / (math.e * lo.f_tau) if lo.f_tau > 0
+                else hi.f_s * v_abs * v_abs)
+    visc_dot = hi.b * a_abs + omega * (half[0] * v_abs + spec.rho_f) * v_abs
+    sign_dot = (_stribeck_slope(hi.f_s, hi.f_tau) * a_abs
+                + omega * (half[1] + half[2] + half[3] * tau_gain) * v_abs)
+    vmax = float(np.max(v_abs, initial=0.0))
+    y4 = (nom.f_s * _Y4_SLOPE / math.sqrt(nom.f_tau) if nom.f_tau > 0
+          else 2.0 * nom.f_s * vmax)
+    y_slope = np.array([1.0, 0.0, math.sqrt(2.0 * max(nom.f_tau, 0.0) / math.e), y4])
+    return (visc_dot, sign_dot, abs(nom.b), _stribeck_slope(nom.f_s, nom.f_tau), y_slope)
+
+
+def viscous_bounds(spec: FrictionSpec, v_abs, dv, box: bool = False):
+    """(K,) bounds [N m] on the viscous and position parts of the mismatch, ``|b qd(t) - b'
+    qd_k| + |f_q|`` <= width |qd| + |b'| |qd - qd_k| + rho_f, continuous through reversals: b'
+    the nominal hat b, or (``box``) the completed model's, anywhere in the datasheet range."""
+    nom, lo, hi = spec.nominal, spec.low, spec.high
+    if box:
+        width, b_model = hi.b - lo.b, max(abs(lo.b), abs(hi.b))
+    else:
+        width, b_model = max(abs(nom.b - lo.b), abs(nom.b - hi.b)), abs(nom.b)
+    return width * np.asarray(v_abs, float) + b_model * np.asarray(dv, float) + spec.rho_f
+
+
+def sign_pulse(spec: FrictionSpec) -> float:
+    """[N m] what the sign-dependent parts of friction and model can differ by when qd_k and
+    qd(t) have different signs or one is 0: the model's f_c + f_s and the static limit."""
+    nom, hi = spec.nominal, spec.high
+    return nom.f_c + nom.f_s + hi.f_c + hi.f_s
+
+
+def window_bounds(spec: FrictionSpec, v_lo, v_hi, dv, n_split: int = 24,
+                  viscous: bool = True):
     """Friction mismatch bounds over velocity windows, for the certified envelope.
 
     The controller applies hat f(qd_k) at the sample; the plant's friction is f(q(t), qd(t))
@@ -118,6 +186,8 @@ def window_bounds(spec: FrictionSpec, v_lo, v_hi, dv, n_split: int = 24):
     The same-sign mismatch ``m(v) = hat f(v) - f(v)`` is bounded between two smooth functions
     of |v| (the box's extreme parameters); their maxima over the window come from ``n_split``
     sub-intervals' end points plus a Lipschitz margin, so the values are upper bounds.
+    ``viscous=False``: F and P of the sign-dependent parts alone (no b, no rho_f), to add to
+    :func:`viscous_bounds`.
     """
     v_lo, v_hi, dv = (np.asarray(x, float) for x in (v_lo, v_hi, dv))
     nom, lo, hi = spec.nominal, spec.low, spec.high
@@ -125,24 +195,27 @@ def window_bounds(spec: FrictionSpec, v_lo, v_hi, dv, n_split: int = 24):
     a = np.where(crosses, 0.0, np.minimum(np.abs(v_lo), np.abs(v_hi)))
     b = np.maximum(np.abs(v_lo), np.abs(v_hi))
 
+    vb = 1.0 if viscous else 0.0
+
     def m_hi(u):
-        return ((nom.b - lo.b) * u + (nom.f_c - lo.f_c) + nom.f_s * np.exp(-nom.f_tau * u * u)
-                - lo.f_s * np.exp(-hi.f_tau * u * u))
+        return (vb * (nom.b - lo.b) * u + (nom.f_c - lo.f_c)
+                + nom.f_s * np.exp(-nom.f_tau * u * u) - lo.f_s * np.exp(-hi.f_tau * u * u))
 
     def m_lo(u):
-        return ((nom.b - hi.b) * u + (nom.f_c - hi.f_c) + nom.f_s * np.exp(-nom.f_tau * u * u)
-                - hi.f_s * np.exp(-lo.f_tau * u * u))
+        return (vb * (nom.b - hi.b) * u + (nom.f_c - hi.f_c)
+                + nom.f_s * np.exp(-nom.f_tau * u * u) - hi.f_s * np.exp(-lo.f_tau * u * u))
 
-    L = (max(abs(nom.b - lo.b), abs(nom.b - hi.b)) + _stribeck_slope(nom.f_s, nom.f_tau)
+    L = (vb * max(abs(nom.b - lo.b), abs(nom.b - hi.b)) + _stribeck_slope(nom.f_s, nom.f_tau)
          + _stribeck_slope(hi.f_s, hi.f_tau))
     peak = np.zeros_like(a)
     for j in range(n_split + 1):
         u = a + (b - a) * (j / n_split)
         peak = np.maximum(peak, np.maximum(np.abs(m_hi(u)), np.abs(m_lo(u))))
     peak += L * (b - a) / (2 * n_split)
-    hat_slope = abs(nom.b) + _stribeck_slope(nom.f_s, nom.f_tau)
-    F = peak + hat_slope * dv + spec.rho_f
-    P = np.where(crosses, nom.f_c + nom.f_s + abs(nom.b) * b + hi.f_c + hi.f_s + hi.b * b, 0.0)
+    hat_slope = vb * abs(nom.b) + _stribeck_slope(nom.f_s, nom.f_tau)
+    F = peak + hat_slope * dv + vb * spec.rho_f
+    P = np.where(crosses, nom.f_c + nom.f_s + vb * abs(nom.b) * b + hi.f_c + hi.f_s
+                 + vb * hi.b * b, 0.0)
     # |Y_n| over the window: |qd|, 1, exp(-hat f_tau qd^2), hat f_s qd^2 exp(-hat f_tau qd^2).
     y4_at = (lambda u: nom.f_s * u * u * np.exp(-nom.f_tau * u * u))
     y4 = np.maximum(y4_at(a), y4_at(b))
@@ -151,3 +224,53 @@ def window_bounds(spec: FrictionSpec, v_lo, v_hi, dv, n_split: int = 24):
         y4 = np.where((a <= u_peak) & (u_peak <= b), nom.f_s / (math.e * nom.f_tau), y4)
     Ybar = np.stack([b, np.ones_like(b), np.exp(-nom.f_tau * a * a), y4])
     return F, P, Ybar
+
+
+def estimate_box_bounds(spec: FrictionSpec, v_lo, v_hi, dv, n_split: int = 24,
+                        viscous: bool = True):
+    """(K,) bounds [N m] on the same-sign mismatch of friction against the controller's
+    *completed* model: hat f(qd_k) less the adaptive estimate, whose parameters (hat F less the
+    estimate, :func:`projection_box`) lie anywhere in the datasheet box, as the true ones do.
+
+    With u = |qd| and E(u) = exp(-hat f_tau u^2), the completed model is ``b' u + f_c' + f_s'
+    E(u) + hat f_s u^2 E(u) (hat f_tau - f_tau')`` (eq. 13 linearises f_tau), so ``m(u) = (b -
+    b') u + (f_c - f_c') + f_s exp(-f_tau u^2) - f_s' E(u) - hat f_s u^2 E(u) (hat f_tau -
+    f_tau')`` over both parameter sets in the box; as in :func:`window_bounds` its extremes over
+    the window come from ``n_split`` sub-intervals plus a Lipschitz margin, and the change of the
+    model's own velocity within the sample (``dv`` [rad/s]) and rho_f are added. It bounds the
+    friction and adaptive terms together, never above the width of the box (plus rho_f), where
+    :func:`window_bounds` and the adaptive term's projection bound add up to twice that.
+    ``viscous=False``: the sign-dependent parts alone (no b, no rho_f)."""
+    v_lo, v_hi, dv = (np.asarray(x, float) for x in (v_lo, v_hi, dv))
+    nom, lo, hi = spec.nominal, spec.low, spec.high
+    crosses = (v_lo <= 0.0) & (v_hi >= 0.0)
+    a = np.where(crosses, 0.0, np.minimum(np.abs(v_lo), np.abs(v_hi)))
+    b = np.maximum(np.abs(v_lo), np.abs(v_hi))
+    vb = 1.0 if viscous else 0.0
+    wb, wc = vb * (hi.b - lo.b), hi.f_c - lo.f_c
+    t_up, t_dn = hi.f_tau - nom.f_tau, nom.f_tau - lo.f_tau   # (f_tau' - hat f_tau) range
+
+    def E(u):
+        return np.exp(-nom.f_tau * u * u)
+
+    def m_hi(u):
+        return (wb * u + wc + hi.f_s * np.exp(-lo.f_tau * u * u) - lo.f_s * E(u)
+                + nom.f_s * u * u * E(u) * t_up)
+
+    def m_lo(u):
+        return (-wb * u - wc + lo.f_s * np.exp(-hi.f_tau * u * u) - hi.f_s * E(u)
+                - nom.f_s * u * u * E(u) * t_dn)
+
+    y4_slope = (_Y4_SLOPE / math.sqrt(nom.f_tau) if nom.f_tau > 0
+                else 2.0 * float(np.max(b, initial=0.0)))
+    tau_part = nom.f_s * max(t_up, t_dn) * y4_slope
+    L = (wb + _stribeck_slope(hi.f_s, max(hi.f_tau, nom.f_tau))
+         + _stribeck_slope(hi.f_s, nom.f_tau) + tau_part)
+    peak = np.zeros_like(a)
+    for j in range(n_split + 1):
+        u = a + (b - a) * (j / n_split)
+        peak = np.maximum(peak, np.maximum(np.abs(m_hi(u)), np.abs(m_lo(u))))
+    peak += L * (b - a) / (2 * n_split)
+    model_slope = (vb * max(abs(lo.b), abs(hi.b)) + _stribeck_slope(hi.f_s, nom.f_tau)
+                   + tau_part)
+    return peak + model_slope * dv + vb * spec.rho_f

@@ -9,8 +9,8 @@ import pytest
 
 from mrr_toolkit.bounds import derive_bounds
 from mrr_toolkit.commands import load_robot
-from mrr_toolkit.controller import (DistributedController, ModuleController, controller_step,
-                                    module_params)
+from mrr_toolkit.controller import (F_LOWER, F_UPPER, F_WIDTH, DistributedController,
+                                    ModuleController, controller_step, module_params)
 from mrr_toolkit.model import RobotModel
 
 
@@ -110,9 +110,18 @@ def test_robust_term_saturates_and_adaptation_is_projected(paper):
     a = full.step(0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 1e-3)
     b = nominal.step(0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 1e-3)
     assert a - b == pytest.approx(-jb.rho["rho_f"])
-    # Moving with a steady error: the integrals grow, but stay within their projection box.
+    # Moving with a steady error: the integrals grow, but stay within their projection box,
+    # [hat F - high, hat F - low]: the completed model stays in the datasheet box.
     for _ in range(200000):
         full.step(0.5, 1.0, 0.0, 0.0, 1.0, 0.0, 1e-3)
-    bounds_F = module_params(sheet, jb).friction.reshape(4, 3)[:, 2]
-    assert np.all(np.abs(full._state[:4] * jb.gains.k) <= bounds_F + 1e-12)
-    assert np.abs(full._state[0] * jb.gains.k) == pytest.approx(bounds_F[0])
+    box = module_params(sheet, jb).friction.reshape(4, F_WIDTH)
+    lower, upper = box[:, F_LOWER], box[:, F_UPPER]
+    fr = sheet.friction
+    assert np.allclose(lower, fr.nominal.as_array() - fr.high.as_array())
+    assert np.allclose(upper, fr.nominal.as_array() - fr.low.as_array())
+    estimate = full._state[:4] * jb.gains.k
+    assert np.all(estimate >= lower - 1e-12) and np.all(estimate <= upper + 1e-12)
+    # e > 0 at qd > 0: r > 0 drives k int(Y r) up, to the box's upper ends: hat b - low b = 0
+    # (the paper's hat b sits at the low end) and hat f_c - low f_c = 0.2 N m, not +-1.2.
+    assert estimate[0] == pytest.approx(upper[0], abs=1e-12)
+    assert upper[1] == pytest.approx(0.2) and estimate[1] == pytest.approx(upper[1])
