@@ -2,7 +2,8 @@
 
 For the built-in robots and for randomly generated configurations from the catalog (random
 number of modules, mountings, gear ratios and rotor inertias, friction datasheets with the
-nominal anywhere in its range, sensor imperfections, controller variant and control rate), the
+nominal anywhere in its range and a spatial frequency of 2-60 per rad, sensor imperfections,
+controller variant and control rate), the
 certificate is derived once per configuration; then the closed loop runs with the nominal true
 friction, with true friction at four corners of the datasheet box (the stickiest first), and
 with true friction drawn within the datasheet (seeded, and the sensor noise with it). Every run of a certified configuration is checked against the envelope at every plant
@@ -62,7 +63,9 @@ def random_config(seed: int) -> dict:
                           "inertia_transverse": round(0.6 * M / gear, 8),
                           "misalignment": round(float(rng.uniform(0.0, 0.02)), 6)},
                 "friction": {"nominal": nominal, "range": fr,
-                             "rho_f": round(float(rng.uniform(0.05, 0.6)), 4)},
+                             "rho_f": round(float(rng.uniform(0.05, 0.6)), 4),
+                             # how fast friction may vary with position [1/rad]
+                             "spatial_frequency": round(float(rng.uniform(2.0, 60.0)), 3)},
                 "sensor": {"full_scale": 5000.0}}})
     scenario = {
         "duration": 3.0, "rate": float(rng.choice([500.0, 1000.0, 2000.0])),

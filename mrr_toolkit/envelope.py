@@ -23,13 +23,31 @@ exactly, with every other effect in w. Within a segment this is a linear sampled
 to the state at the segment's start (taken as a box of the envelope there). That is the
 tightest bound a linear argument gives for |w| <= W; nothing assumes a small T.
 
+**Smooth and rough.** Most of w changes slowly (friction with the velocity, the robust and
+adaptive terms with r_k), and a slow input moves e_dot and e_ddot little, which |w| <= W alone
+cannot see. So w = w_s + w_r: the smooth share w_s with |w_s| <= W_s and increments from one
+plant substep to the next bounded by D0 (into a sample: the new command) and D1 (within it), and
+the rough rest bounded by its size. With s the exact response to a unit step and dc its final
+value, the response to w_s is exactly ``dc w_s(t) + sum (s - dc) dw_s`` (:func:`_segment_kernels`),
+so each output is bounded by min(l1 * W, l1 * W_r + |dc| W_s + |s - dc| * D) (the two bounds
+hold each). Smooth are the viscous and position parts of the friction mismatch (continuous
+through a reversal), the sign-dependent parts away from reversal windows (where a stretch ends
+the increment is the whole value), the robust and adaptive terms; their rates come from the
+datasheet (friction varies with position no faster than its ``spatial_frequency``,
+:func:`mrr_toolkit.friction.rate_bounds`) and from the envelopes of e_dot and e_ddot.
+
 **The disturbance** W(t), time-resolved along the reference, per unit M + mu0:
 
 * friction: |hat f(qd_k) - f(qd(t))| over the datasheet box for qd_k and qd(t) in the window
-  qd_d(t) +- |e_dot|bound (:func:`mrr_toolkit.friction.window_bounds`); this covers the constant
-  parameter error hat F - mid. Where the window holds 0 the joint may reverse or stick: hat f
-  may have the old sign while the true friction is anything up to the static limit (the pulse
-  P). A pulse acts only in a sample where the velocity has a zero. If |e_ddot| < |qdd_d|
+  qd_d(t) +- |e_dot|bound, as a viscous and position part (:func:`mrr_toolkit.friction.
+  viscous_bounds`) and a sign-dependent part (:func:`mrr_toolkit.friction.window_bounds`); this
+  covers the constant parameter error hat F - mid. With adaptation, the controller's projection
+  keeps the completed model (hat F less the estimate) in the datasheet box, so friction and
+  adaptive term together are bounded by the box's width where that is less than their two
+  bounds added (:func:`mrr_toolkit.friction.estimate_box_bounds`). Where the window holds 0 the
+  joint may reverse or stick: the model's sign part may have the old sign while the true one is
+  anything up to the static limit (the pulse P, Coulomb and Stribeck only: the viscous part is
+  continuous). A pulse acts only in a sample where the velocity has a zero. If |e_ddot| < |qdd_d|
   throughout the window the velocity is monotone there: one pulse, at an unknown sample. Else,
   where the drive keeps the sign of qdd_d with room for the smooth mismatch and the datasheet
   rules out a break-away backwards, the zeros lie in a first sample and a run of samples that
@@ -74,7 +92,8 @@ from numba import njit
 from scipy.ndimage import maximum_filter1d
 from scipy.signal import oaconvolve
 
-from .friction import parameter_split, window_bounds
+from .friction import (estimate_box_bounds, parameter_split, rate_bounds, sign_pulse,
+                       viscous_bounds, window_bounds)
 from .sensor_load import SENSITIVITY_MARGIN, reference_sensor_profile
 
 #: Largest variation of a joint's own load inertia within one segment, relative to M + mu.
@@ -229,18 +248,46 @@ def _buffers(L, S):
 
 
 def _segment_kernels(lam, beta, alpha, S, a, frac, L, T, with_init=True, kappa=0.0):
-    """Kernels of one segment: (disturbance, initial), each as (e (L, S), e_dot (L, S+1),
-    e_ddot (L, S), r (L,), the e_ddot change since the sample before (L, S)). The disturbance kernels sum over the sample's substeps |response|
-    to a unit acceleration disturbance held for one substep; the initial ones (a stack over
-    e, e_dot and the a + 2 history accelerations) are |responses| to a unit initial value."""
+    """Kernels of one segment: (disturbance, initial, smooth), each over the outputs (e (L, S),
+    e_dot (L, S+1), e_ddot (L, S), r (L,), the e_ddot change since the sample before (L, S)).
+
+    The disturbance kernels sum over the sample's substeps |response| to a unit acceleration
+    disturbance held for one substep; the initial ones (a stack over e, e_dot and the a + 2
+    history accelerations) are |responses| to a unit initial value. ``smooth`` = (rate0, rate1,
+    dc) bounds the response to a disturbance given by its increments (:meth:`EnvelopeProblem.
+    joint_pass`): with s the signed response to a unit step that starts at substep m of a
+    sample and dc its final value (per output substep), y = dc w(t) + sum s~ dw exactly, s~ = s
+    - dc where the step has started and 0 before; rate0 is |s~| of steps at a sample's first
+    substep, rate1 the sum over the others, dc |dc| per output substep."""
     zero = np.zeros(a + 2)
     dist = [np.zeros((L, S)), np.zeros((L, S + 1)), np.zeros((L, S)), np.zeros(L),
             np.zeros((L, S))]
+    H = [np.zeros_like(d) for d in dist]       # signed response to a whole sample of input
     buf = _buffers(L, S)
     for m_in in range(S):
         _respond(lam, beta, alpha, S, a, frac, L, T, 0.0, 0.0, zero, m_in, *buf, kappa)
-        for o, bb in zip(dist, buf):
+        for o, hh, bb in zip(dist, H, buf):
             o += np.abs(bb)
+            hh += bb
+    dc = [hh.sum(axis=0) for hh in H]
+    before = [np.concatenate([np.zeros((1,) + hh.shape[1:]), np.cumsum(hh, axis=0)[:-1]])
+              for hh in H]
+    rate0 = [np.zeros_like(d) for d in dist]
+    rate1 = [np.zeros_like(d) for d in dist]
+    partial = [np.zeros_like(d) for d in dist]
+    for m_in in range(S - 1, -1, -1):
+        _respond(lam, beta, alpha, S, a, frac, L, T, 0.0, 0.0, zero, m_in, *buf, kappa)
+        for q in range(5):
+            partial[q] += buf[q]
+            st = partial[q] + before[q] - dc[q]
+            # Outputs of the first sample that precede the step's start are not its response.
+            if q == 3:
+                st[0] = 0.0
+            elif q == 1:
+                st[0, :m_in + 1] = 0.0
+            else:
+                st[0, :m_in] = 0.0
+            (rate0 if m_in == 0 else rate1)[q] += np.abs(st)
     init = []
     for c in range(a + 4 if with_init else 0):
         hist = np.zeros(a + 2)
@@ -250,9 +297,13 @@ def _segment_kernels(lam, beta, alpha, S, a, frac, L, T, with_init=True, kappa=0
                  1.0 if c == 1 else 0.0, hist, -1, *buf, kappa)
         init.append([np.abs(bb) for bb in buf])
     init = [np.stack([x[q] for x in init]) for q in range(5)] if with_init else None
-    dist = [[_truncate(d[:, m]) for m in range(d.shape[1])] if d.ndim == 2 else _truncate(d)
-            for d in dist]
-    return dist, init
+
+    def cut(d):
+        return ([_truncate(d[:, m]) for m in range(d.shape[1])] if d.ndim == 2
+                else _truncate(d))
+
+    smooth = ([cut(x) for x in rate0], [cut(x) for x in rate1], [np.abs(x) for x in dc])
+    return [cut(d) for d in dist], init, smooth
 
 
 def _segments(mu: np.ndarray, M: float, tol: float, min_len: int) -> list:
@@ -434,10 +485,14 @@ class EnvelopeProblem:
         # The joint's own load, split into segments of nearly constant inertia (S0 per sample,
         # dS the half-width of its variation there, with a margin for q off the reference).
         self.segments, self.S0, self.dS = [], np.empty((K, n)), np.empty((K, n))
+        # dS_lag: a bound on |S_ii(t_r) - S_ii(t)| between a reading and any instant of the
+        # sample (at most b + 2 sample steps apart, with the off-reference margin of dS at both).
+        self.dS_lag = np.empty(n)
         min_len = max(100, int(0.1 * rate))
         for i in range(n):
             Sd = prof.S_diag[:K, i]
             step = float(np.abs(np.diff(prof.S_diag[:, i])).max()) if K > 1 else 0.0
+            self.dS_lag[i] = ((self.back[i] + 2) * SENSITIVITY_MARGIN + 4.0) * step
             segs = _segments(Sd / robot.gear[i], float(robot.M_i[i]), SEGMENT_TOLERANCE,
                              min_len)
             for k0, k1 in segs:
@@ -481,7 +536,8 @@ class EnvelopeProblem:
         return loop.rho_u / (loop.eps_u * self._loop_constants(i, loop, k)[2])
 
     def kernels(self, i: int, loop: JointLoop, seg: int) -> tuple:
-        """(disturbance kernels, initial-state kernels) of joint i's segment ``seg``."""
+        """(disturbance kernels, initial-state kernels, smooth kernels) of joint i's segment
+        ``seg`` (:func:`_segment_kernels`)."""
         k0, k1 = self.segments[i][seg]
         beta, alpha, _ = self._loop_constants(i, loop, k0)
         kappa = self._kappa(i, loop, k0)
@@ -489,15 +545,16 @@ class EnvelopeProblem:
         key = (i, seg, loop.lam, kappa, self.variant)
         if key not in self._kernel_cache:
             L = k1 - k0
-            dist, init = _segment_kernels(loop.lam, beta, alpha, self.substeps, a, frac, L,
-                                          self.T, with_init=seg > 0, kappa=kappa)
+            dist, init, smooth = _segment_kernels(loop.lam, beta, alpha, self.substeps, a,
+                                                  frac, L, self.T, with_init=seg > 0,
+                                                  kappa=kappa)
             if seg == 0:  # exact start: the signed response from (e0, e_dot0)
                 e0, ed0 = self.initial_error[i]
                 buf = _buffers(L, self.substeps)
                 _respond(loop.lam, beta, alpha, self.substeps, a, frac, L, self.T, e0, ed0,
                          np.zeros(a + 2), -1, *buf, kappa)
                 init = [np.abs(x)[None] for x in buf]
-            self._kernel_cache[key] = (dist, init)
+            self._kernel_cache[key] = (dist, init, smooth)
         return self._kernel_cache[key]
 
     def disturbance(self, i: int, loop: JointLoop, A: dict) -> tuple:
@@ -510,7 +567,14 @@ class EnvelopeProblem:
         v_lo = self.qd_lo[:, i] - Aed
         v_hi = self.qd_hi[:, i] + Aed
         dv = np.minimum(v_hi - v_lo, T * (self.qdd_abs[:, i] + Aedd))
-        F, P, Ybar = window_bounds(sheet.friction, v_lo, v_hi, dv)
+        fr = sheet.friction
+        crosses = (v_lo <= 0.0) & (v_hi >= 0.0)  # the window holds 0: qd may reverse or stick
+        v_abs = np.maximum(np.abs(v_lo), np.abs(v_hi))
+        # The mismatch in two parts: viscous and position (continuous through a reversal) and
+        # sign-dependent (Coulomb and Stribeck, which jump there: the pulse P).
+        Fv = viscous_bounds(fr, v_abs, dv)
+        Fs, _, Ybar = window_bounds(fr, v_lo, v_hi, dv, viscous=False)
+        P = np.where(crosses, sign_pulse(fr), 0.0)
         C = np.zeros(K)
         for j, th in loop.pairs:
             C += th * (self.qdd_abs[:, j] + A["edd"][j])
@@ -546,7 +610,7 @@ class EnvelopeProblem:
                 "sensor_error": nl + ripple + NOISE_SIGMAS * spec.noise + 0.5 * spec.resolution,
                 "sensor_reference_lag": self.rho_osc[:, i] + S0 * self.jerk[i] * (b + 1) * T,
                 "sensor_others_lag": timing,
-                "sensor_own_load_variation": 2.0 * dS * _window_max(qdd_err, b, 0)}
+                "sensor_own_load_variation": self._own_load_variation(i, A, dS, qdd_err)}
             # Before the first samples the history holds the plant at rest (qdd = 0): the
             # readings of the first b samples miss the reference's accelerations at t = 0, the
             # joint's own (S0 qdd_d(0)) and the others' (what tau_s(0) less its value at rest
@@ -562,32 +626,136 @@ class EnvelopeProblem:
             parts = {"sensor_absent": self.g_abs[:, i] + dev_rho + dS * qdd_err}
             Ds = parts["sensor_absent"]
         Ds = Ds / loop.gamma
-        U = np.zeros(K)
+        # The robust and adaptive terms: u_u's excess, then per friction channel n (n = 0 the
+        # viscous one, Y_0 = qd; n >= 1 carry sgn qd), then the coupling channels.
+        U_u, U_c = np.zeros(K), np.zeros(K)
+        U_n, V_n = np.zeros((4, K)), np.zeros((4, K))
+        V_c = np.zeros(K)
         if loop.robust:
             # u_u's linear part -kappa r_k is in the loop's kernels (kernels()); outside its
             # boundary layer u_u differs from it by kappa (|r| - eps).
             if loop.rho_u > 0 and math.isfinite(loop.eps_u):
-                U += loop.rho_u / loop.eps_u * np.maximum(0.0, Ar - loop.eps_u)
+                U_u = loop.rho_u / loop.eps_u * np.maximum(0.0, Ar - loop.eps_u)
             for nn in range(4):
                 rho_n, eps_n = loop.robust_p[nn]
                 if rho_n > 0 and math.isfinite(eps_n):
-                    U += rho_n * Ybar[nn] * np.minimum(1.0, Ybar[nn] * Ar / eps_n)
+                    U_n[nn] = rho_n * Ybar[nn] * np.minimum(1.0, Ybar[nn] * Ar / eps_n)
             for w, rho_c, eps_c in loop.robust_c:
                 if math.isfinite(eps_c):
-                    U += rho_c * w * np.minimum(1.0, w * Ar / eps_c)
-        V = np.zeros(K)
+                    U_c += rho_c * w * np.minimum(1.0, w * Ar / eps_c)
+        hat_extra = np.zeros(K)
         if loop.adaptive:
             for nn in range(4):
-                V += Ybar[nn] * np.minimum(loop.F_max[nn], loop.k * T * np.cumsum(Ybar[nn] * Ar))
+                V_n[nn] = Ybar[nn] * np.minimum(loop.F_max[nn],
+                                                loop.k * T * np.cumsum(Ybar[nn] * Ar))
             for w, bound, kc in loop.adaptive_c:
-                V += w * np.minimum(bound, kc * T * np.cumsum(w * Ar))
+                V_c += w * np.minimum(bound, kc * T * np.cumsum(w * Ar))
+            # Friction and adaptive estimate together: the completed model's parameters stay
+            # in the datasheet box (the controller's projection), so their joint mismatch is
+            # bounded by the box's width where the two bounds added are larger. In a reversal
+            # the sign channels' estimate then acts as hat f does: with the pulse.
+            Fv_box = viscous_bounds(fr, v_abs, dv, box=True)
+            use = Fv_box < Fv + V_n[0]
+            Fv = np.where(use, Fv_box, Fv)
+            V_n[0] = np.where(use, 0.0, V_n[0])
+            V_sg = V_n[1:].sum(axis=0)
+            Fs_box = estimate_box_bounds(fr, v_lo, v_hi, dv, viscous=False)
+            use = Fs_box < Fs + V_sg
+            Fs = np.where(use, Fs_box, Fs)
+            hat_extra = np.where(use, V_sg, 0.0)
+            V_n[1:] = np.where(use[None, :], 0.0, V_n[1:])
+            P = P + np.where(crosses, hat_extra, 0.0)
+        F = Fv + Fs
+        U = U_u + U_c + U_n.sum(axis=0)
+        V = V_c + V_n.sum(axis=0)
         ref = loop.M * self.jerk[i] * T
         W = (F + C + Ds + U + V + ref) / Mt
         terms = {name: float(np.max(x / Mt)) for name, x in (
             ("friction", F), ("stiction_pulse", P), ("coupling", C), ("sensor", Ds),
             ("robust_terms", U), ("adaptive_terms", V), ("reference", ref + 0 * F))}
         terms.update({name: float(np.max(x / (loop.gamma * Mt))) for name, x in parts.items()})
-        return W, P / Mt, Ybar, terms, F / Mt
+        ok = ~crosses
+        visc = Fv + U_n[0] + V_n[0]
+        sign = np.where(ok, Fs + U_n[1:].sum(axis=0) + V_n[1:].sum(axis=0), 0.0)
+        W_s = (visc + sign + U_u + U_c + V_c) / Mt
+        F_s = (Fv + np.where(ok, Fs, 0.0)) / Mt  # the friction mismatch's smooth share
+        D0, D1 = self._increments(i, loop, A, ok, Ybar, sign, Mt)
+        return W, P / Mt, Ybar, terms, F / Mt, (W_s, D0, D1, F_s), hat_extra
+
+    def _increments(self, i, loop, A, ok, Ybar, sign, Mt) -> tuple:
+        """(D0, D1) (K,) [rad/s^2]: bounds on the increments of the disturbance's smooth share
+        W_s (:meth:`disturbance`), D0 into each sample's first substep (the controller's new
+        command), D1 between its later substeps (the plant's motion alone).
+
+        Smooth are the viscous and position parts of the friction mismatch, with the robust
+        and adaptive terms of the viscous channel (continuous through reversals), u_u's
+        excess and the coupling channels' terms; and away from reversal windows (``ok``: sgn qd
+        fixed) the sign-dependent parts with their channels (``sign``, N m). Their true parts
+        change at the rates the datasheet bounds (:func:`mrr_toolkit.friction.rate_bounds`),
+        the model's with qd_k, r_k and the adaptive states, whose changes per sample the
+        envelopes of e_dot and e_ddot bound. Where the sign-dependent share starts or ends (a
+        reversal window) the increment is its whole value."""
+        T, K, h = self.T, self.K, self.T / self.substeps
+        fr = self.robot.modules[i].friction
+        Aed, Aedd, Ar = A["ed"][i], A["edd"][i], A["r"][i]
+
+        def two(x):  # max over this sample and the one before
+            return np.maximum(x, np.r_[x[:1], x[:-1]])
+
+        v_abs = self.qd_abs[:, i] + Aed
+        a_abs = self.qdd_abs[:, i] + Aedd
+        visc_dot, sign_dot, hat_b, hat_sign, y_slope = rate_bounds(fr, v_abs, a_abs)
+        dqd = T * two(a_abs)                       # |qd_k - qd_{k-1}|
+        dr = T * two(Aedd + loop.lam * Aed)        # |r_k - r_{k-1}|
+        dY = y_slope[:, None] * dqd[None, :]
+        Yb, Ar2 = two(Ybar), two(Ar)
+        channel = np.zeros((4, K))                 # per friction channel, per sample boundary
+        if loop.robust:
+            for nn in range(4):
+                rho_n, eps_n = loop.robust_p[nn]
+                if rho_n > 0 and math.isfinite(eps_n):
+                    channel[nn] += rho_n * (dY[nn] + Yb[nn] * (dY[nn] * Ar2 + Yb[nn] * dr)
+                                            / eps_n)
+        if loop.adaptive:
+            channel += loop.F_max[:, None] * dY + Yb ** 2 * loop.k * T * Ar2[None, :]
+        step_v = two(visc_dot) * h + hat_b * dqd + channel[0]
+        step_s = two(sign_dot) * h + hat_sign * dqd + channel[1:].sum(axis=0)
+        step_rest = np.zeros(K)
+        if loop.robust:
+            if loop.rho_u > 0 and math.isfinite(loop.eps_u):
+                step_rest += loop.rho_u / loop.eps_u * dr
+            for w, rho_c, eps_c in loop.robust_c:
+                if math.isfinite(eps_c):
+                    step_rest += rho_c * w * w / eps_c * dr
+        if loop.adaptive:
+            for w, _, kc in loop.adaptive_c:
+                step_rest += w * w * kc * T * Ar2
+        prev_ok = np.r_[False, ok[:-1]]
+        prev_sign = np.r_[0.0, sign[:-1]]
+        D0 = step_v + step_rest + np.where(ok & prev_ok, step_s, np.maximum(sign, prev_sign))
+        D1 = (visc_dot + np.where(ok, sign_dot, 0.0)) * h
+        return D0 / Mt, D1 / Mt
+
+    def _own_load_variation(self, i: int, A: dict, dS: np.ndarray,
+                            qdd_err: np.ndarray) -> np.ndarray:
+        """Bound [N m] on what the reading leaves of the joint's own load off mu0: with delta =
+        S_ii - S0 (|delta| <= dS in the segment) the loop keeps ``delta(t_r) qdd(t_r) - delta(t)
+        qdd(t) = delta(t_r) (qdd(t_r) - qdd(t)) + (delta(t_r) - delta(t)) qdd(t)``: dS times
+        the change of qdd over the reading window (the reference's jerk, and e_ddot's change,
+        chained over the window's sample boundaries as for the other joints), plus the change of
+        S_ii over the window (``dS_lag``) times |qdd|; never more than 2 dS |qdd|. In the first
+        b + 1 samples the readings are of the plant at rest, before the reference started: there
+        the last form alone."""
+        b = self.back[i]
+        a_d, _ = self._delay(i)
+        whole = 2.0 * dS * _window_max(qdd_err, b, 0)
+        change = (self.jerk[i] * (b + 1) * self.T
+                  + np.minimum((a_d + 1) * _window_max(A["dedd"][i], b, 0),
+                               2.0 * _window_max(A["edd"][i], b, 0)))
+        split = dS * change + np.minimum(2.0 * dS, self.dS_lag[i]) * _window_max(qdd_err, b, 0)
+        out = np.minimum(whole, split)
+        out[:b + 1] = whole[:b + 1]
+        return out
 
     def _segment_constants(self, i: int, loop: JointLoop) -> tuple:
         """Per sample, the loop constants of its segment: (beta, alpha, M + mu0, kappa)."""
@@ -597,7 +765,8 @@ class EnvelopeProblem:
             out[:, k0:k1] = np.array([beta, alpha, Mt, self._kappa(i, loop, k0)])[:, None]
         return tuple(out)
 
-    def pulse_counts(self, i: int, loop: JointLoop, A: dict, windows, W, P, Fn) -> list:
+    def pulse_counts(self, i: int, loop: JointLoop, A: dict, windows, W, P, Fn,
+                     hat_extra=None) -> list:
         """Per reversal window (a, b), how many of its samples can hold a stiction pulse.
 
         A pulse acts in sample k only if the velocity has a zero in it (module docstring).
@@ -623,6 +792,8 @@ class EnvelopeProblem:
         Aedd, Aed = A["edd"][i], A["ed"][i]
         vmax = np.maximum(np.abs(self.qd_lo[:, i] - Aed), np.abs(self.qd_hi[:, i] + Aed))
         hat_f_max = nom.f_c + nom.f_s + abs(nom.b) * vmax
+        if hat_extra is not None:  # the adaptive share counted with the friction mismatch
+            hat_f_max = hat_f_max + hat_extra
         static_min, static_max = lo.f_c + lo.f_s, hi.f_c + hi.f_s
         gamma = self.qdd_min[:, i] - A["edd_nf"][i]
         edd_read = _window_max(Aedd, self.back[i], 0)
@@ -649,22 +820,23 @@ class EnvelopeProblem:
 
     def joint_pass(self, i: int, loop: JointLoop, A: dict) -> JointEnvelope:
         """Joint i's envelope under the assumed envelopes ``A`` of every joint."""
-        W, P, _, terms, Fn = self.disturbance(i, loop, A)
+        W, P, _, terms, Fn, (Ws, D0, D1, Fn_s), hat_extra = self.disturbance(i, loop, A)
         K, S = self.K, self.substeps
         windows = _runs(P > 0)
-        counts = self.pulse_counts(i, loop, A, windows, W, P, Fn)
+        counts = self.pulse_counts(i, loop, A, windows, W, P, Fn, hat_extra)
         every = np.zeros(K, bool)  # windows whose every sample holds a pulse: P joins W
         for (a, b), n_p in zip(windows, counts):
             every[a:b] = n_p >= b - a
         direct = Fn + np.where(every, P, 0.0)  # what acts within the sample itself
         W = W + np.where(every, P, 0.0)
+        Wr = W - Ws  # what is bounded by its size alone
         E, Ed, Ea, R = np.empty((K, S)), np.empty((K, S + 1)), np.empty((K, S)), np.empty(K)
         Dd = np.empty((K, S))
         Enf = np.empty((K, S))  # e_ddot less the friction mismatch of its own sample
         e0 = abs(self.initial_error[i][0])
         a_delay, _ = self._delay(i)
         for seg, (k0, k1) in enumerate(self.segments[i]):
-            dist, init = self.kernels(i, loop, seg)
+            dist, init, (rate0, rate1, dc) = self.kernels(i, loop, seg)
             if seg == 0:
                 weights = np.ones(1)
             else:  # the state at k0, as a box: |e|, |e_dot|, the history accelerations
@@ -672,13 +844,53 @@ class EnvelopeProblem:
                         else self.qdd_abs[0, i] for j in range(a_delay + 2)]
                 weights = np.array([E[k0 - 1, S - 1], Ed[k0 - 1, S], *hist])
             hom = [np.tensordot(weights, x, axes=1) for x in init]
-            w_seg = W[k0:k1]
-            E[k0:k1] = hom[0] + np.column_stack([_causal(w_seg, g) for g in dist[0]])
-            Ed[k0:k1] = hom[1] + np.column_stack([_causal(w_seg, g) for g in dist[1]])
-            Ea[k0:k1] = hom[2] + np.column_stack([_causal(w_seg, g) for g in dist[2]])
-            R[k0:k1] = hom[3] + _causal(w_seg, dist[3])
-            Dd[k0:k1] = hom[4] + np.column_stack([_causal(w_seg, g) for g in dist[4]])
-            Enf[k0:k1] = np.maximum(Ea[k0:k1] - direct[k0:k1, None], 0.0)
+            w_seg, wr, ws = W[k0:k1], Wr[k0:k1], Ws[k0:k1]
+            # The smooth share from its increments: the first is its whole value (the segment's
+            # input starts at 0; the state before is in ``hom``).
+            d0 = D0[k0:k1].copy()
+            d0[0] = ws[0]
+            d1 = D1[k0:k1]
+            ws_prev = np.r_[0.0, ws[:-1]]
+
+            def bound(q, m, prev=False, w_seg=w_seg, wr=wr, ws=ws, d0=d0, d1=d1,
+                      ws_prev=ws_prev, dist=dist, rate0=rate0, rate1=rate1, dc=dc):
+                """min(l1 of all of W, l1 of the rough share + the smooth share by its
+                increments) for output q, substep m (``prev``: an output at the sample's
+                start, whose last input was in the sample before)."""
+                g = dist[q] if q == 3 else dist[q][m]
+                g0 = rate0[q] if q == 3 else rate0[q][m]
+                g1 = rate1[q] if q == 3 else rate1[q][m]
+                c = float(dc[q]) if q == 3 else float(dc[q][m])
+                whole = _causal(w_seg, g)
+                rough = _causal(wr, g)
+                rate = _causal(d0, g0) + _causal(d1, g1)
+                split = rough + c * (ws_prev if prev else ws) + rate
+                if q == 2:  # and e_ddot less its own sample's friction mismatch (below)
+                    return np.minimum(whole, split), whole, rough, c, rate
+                return np.minimum(whole, split), whole
+
+            outs = {}
+            for q, n_out in ((0, S), (1, S + 1), (2, S), (4, S)):
+                cols = [bound(q, m, prev=(q == 1 and m == 0))[:2] for m in range(n_out)]
+                outs[q] = (np.column_stack([c[0] for c in cols]),
+                           np.column_stack([c[1] for c in cols]))
+            E[k0:k1] = hom[0] + outs[0][0]
+            Ed[k0:k1] = hom[1] + outs[1][0]
+            Ea[k0:k1] = hom[2] + outs[2][0]
+            R[k0:k1] = hom[3] + bound(3, 0, prev=True)[0]
+            Dd[k0:k1] = hom[4] + outs[4][0]
+            # e_ddot less its own sample's friction mismatch m: the l1 bound less that input's
+            # direct share (its lag-0 weight is 1); or, split, the rough share's l1 bound less
+            # the rough part of m, plus the smooth share's response less its direct share
+            # (e_ddot's step response less 1 has the final value dc - 1 and the same s - dc)
+            # and the smooth share's own part that is not friction.
+            f_s = Fn_s[k0:k1, None]
+            f_r = direct[k0:k1, None] - f_s
+            enf_split = np.column_stack([
+                rough - f_r[:, 0] + abs(c - 1.0) * ws + rate + ws - f_s[:, 0]
+                for _, _, rough, c, rate in (bound(2, m) for m in range(S))])
+            Enf[k0:k1] = np.maximum(hom[2] + np.minimum(outs[2][1] - direct[k0:k1, None],
+                                                        enf_split), 0.0)
             heads = tails = None
             for (a, b), n_p in zip(windows, counts):  # n_p pulses, at the worst samples
                 lo, hi = max(a, k0), min(b, k1)

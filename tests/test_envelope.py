@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import sys
 from pathlib import Path
 
@@ -28,7 +29,7 @@ def test_kernels_of_a_fast_sampled_loop_have_the_continuous_gains(lam):
     r = e' + lambda e (r' = -lambda r + w)."""
     T, S = 1e-4, 2
     K = int(12 / (lam * T))
-    dist, _ = _segment_kernels(lam, 1.0, 0.0, S, 0, 0.0, K, T, with_init=False)
+    dist, _, _ = _segment_kernels(lam, 1.0, 0.0, S, 0, 0.0, K, T, with_init=False)
     e_sum = dist[0][0][0].sum() + dist[0][0][1]
     r_sum = dist[3][0].sum() + dist[3][1]
     assert e_sum == pytest.approx(1 / lam ** 2, rel=2e-3)
@@ -42,7 +43,7 @@ def test_the_robust_terms_boundary_layer_is_part_of_the_loop(kappa):
     norms are the DC gains 1 / (lambda (lambda + kappa)) for e and 1 / (lambda + kappa) for r."""
     lam, T, S = 50.0, 1e-4, 2
     K = int(12 / (lam * T))
-    dist, _ = _segment_kernels(lam, 1.0, 0.0, S, 0, 0.0, K, T, with_init=False, kappa=kappa)
+    dist, _, _ = _segment_kernels(lam, 1.0, 0.0, S, 0, 0.0, K, T, with_init=False, kappa=kappa)
     assert dist[0][0][0].sum() + dist[0][0][1] == pytest.approx(1 / (lam * (lam + kappa)),
                                                                 rel=3e-3)
     assert dist[3][0].sum() + dist[3][1] == pytest.approx(1 / (lam + kappa), rel=3e-3)
@@ -154,7 +155,7 @@ def test_runs_stay_inside_their_certificates(soundness):
     """A small sample of the soundness study: built-in and random robots, drawn friction and
     sensor noise, every variant the draws give; no certified run leaves its envelope."""
     jobs = [("paper_planar3", "paper_planar3", 3, 1.5)]
-    jobs += [(f"random_{k}", soundness.random_config(k), 2, None) for k in (4, 7, 8)]
+    jobs += [(f"random_{k}", soundness.random_config(k), 2, None) for k in (5, 7, 8)]
     records = [soundness.study_one(job) for job in jobs]
     summary = soundness.summarize(records)
     assert summary["violations"] == 0
@@ -215,10 +216,11 @@ def test_a_zero_stiction_nominal_gets_a_finite_certified_bound(tmp_path):
         assert j["gains"]["eps_p"][3] is None  # infinite: written as null, and unused
 
 
-def test_a_wide_friction_range_on_small_modules_is_never_called_verified(tmp_path):
+def test_a_wide_friction_range_on_small_modules_verifies_at_the_target_it_quotes(tmp_path):
     """The datasheet of the report: three act_medium modules, nominal at the low end of a
-    wide range. The controller tracks to about 1.1 mrad; no certificate covers it at 1 kHz, and
-    the verdict says so (exit 3), instead of passing against an unsound 1 mrad bound."""
+    wide range. No certificate reaches 1 mrad at 1 kHz: the design says so in one line with the
+    smallest target the whole robot is certified for, and that target verifies, the run inside
+    its envelope (it once passed against an unsound 1 mrad bound, then had no certificate)."""
     fr = {"nominal": {"b": 0.01, "f_c": 0.005, "f_s": 0.003, "f_tau": 150},
           "range": {"b": [0.01, 0.2], "f_c": [0.004, 0.006], "f_s": [0.002, 0.004],
                     "f_tau": [120, 190]}, "rho_f": 0.002}
@@ -229,8 +231,18 @@ def test_a_wide_friction_range_on_small_modules_is_never_called_verified(tmp_pat
                for k in range(3)],
             "scenario": {"duration": 2.0, "gains": {"preset": "auto", "target_error": 1e-3}}}
     r = run_script(["verify", str(write_yaml(tmp_path / "legit.yaml", data))])
-    assert r.code == 3, r.out + r.err
-    assert "NOT CERTIFIED" in r.out and "PASS" not in r.out
+    assert r.code == 2, r.out + r.err
+    quoted = re.search(r"certified for at 1000 Hz is ([0-9.e-]+) rad", r.err)
+    assert quoted, r.err
+    target = float(quoted.group(1))
+    assert 1e-3 < target < 0.05
+    data["scenario"]["gains"]["target_error"] = target
+    out = tmp_path / "v.json"
+    r = run_script(["verify", str(write_yaml(tmp_path / "legit.yaml", data)), "--json",
+                    str(out)])
+    assert r.code == 0, r.out + r.err
+    joints = json.loads(out.read_text())["joints"]
+    assert all(0 < j["envelope_use"] <= 1 and j["predicted_bound"] <= target for j in joints)
 
 
 def test_the_saved_run_carries_its_envelope_and_the_viewer_colours_by_it(tmp_path):
