@@ -353,16 +353,26 @@ def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
             chs, _ = channels_for(ref.qd_max + 2 * lam_c * abs(e0) + abs(ed0))
             gains = gains_at_lambda(chs, M, lam_c, rate)
         elif problem is not None and uncertified is None:
-            lam_guess = lambda_ceiling(rate)
-            r_guess = max(abs(ed0 + lam_guess * e0), lam_guess * target_error)
-            chs, _ = channels_for(ref.qd_max + 2 * r_guess + lam_guess * abs(e0))
+            # The channels' weights only shape the robust gains here (the envelope certifies
+            # what runs): the same as at the ceiling of :func:`_ceiling_design`, so that the smallest
+            # target it quotes is one this design meets.
+            lam_c = lambda_ceiling(rate)
+            chs, _ = channels_for(ref.qd_max + 2 * lam_c * abs(e0) + abs(ed0))
             gains, closed = _design_on_envelope(problem, robot, i, chs, pairs, triples, M, rate,
                                                 target_error, variant, assumed)
             if gains is None:
-                # A fixed point that closes at the ceiling but misses the target: say what the
-                # robot can reach. One that does not close there: no certificate at this rate.
-                reach = _reach(robot, reference, rate, variant, sensors, sensor_models,
-                               initial_error, payload_change, p1, problem) if closed else math.inf
+                # A fixed point that closes at the ceiling but misses the target: the whole
+                # robot at the ceiling may still meet it (the joints below designed lower than
+                # the ceiling can leave this one more to reject); else say what the robot can
+                # reach. One that does not close there: no certificate at this rate.
+                ceiling = _ceiling_design(robot, reference, rate, variant, sensors,
+                                          sensor_models, initial_error, payload_change, p1,
+                                          problem) if closed else None
+                if ceiling is not None and max(j.predicted_bound
+                                               for j in ceiling.joints) <= target_error:
+                    return dataclasses.replace(ceiling, preset="auto",
+                                               target_error=target_error)
+                reach = _quote(ceiling)
                 if math.isfinite(reach):
                     raise _unreachable(names[i], rate, target_error, reach)
                 # No lambda gives a certificate: the controller is designed as before (the
@@ -445,10 +455,16 @@ def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
         if preset == "auto" and cert.certified:
             worst = max(range(n), key=lambda i: joints[i].predicted_bound)
             if joints[worst].predicted_bound > target_error:
-                # Designed joint by joint, the sensors of the joints above can add a little.
-                reach = _reach(robot, reference, rate, variant, sensors, sensor_models,
-                               initial_error, payload_change, p1, problem)
-                raise _unreachable(names[worst], rate, target_error, reach)
+                # Designed joint by joint, the sensors of the joints above can add to the
+                # joints below. Every joint at the lambda ceiling may still meet the target.
+                ceiling = _ceiling_design(robot, reference, rate, variant, sensors,
+                                          sensor_models, initial_error, payload_change, p1,
+                                          problem)
+                if ceiling is not None and max(j.predicted_bound
+                                               for j in ceiling.joints) <= target_error:
+                    return dataclasses.replace(ceiling, preset="auto",
+                                               target_error=target_error)
+                raise _unreachable(names[worst], rate, target_error, _quote(ceiling))
     return BoundsReport(robot.name, tuple(joints), preset, target_error, float(rate), holds,
                         load, cert, variant)
 
@@ -524,20 +540,26 @@ class _JointView(NamedTuple):
     triples: tuple
 
 
-def _reach(robot, reference, rate, variant, sensors, sensor_models, initial_error,
-           payload_change, p1, problem) -> float:
-    """The largest certified envelope [rad] of the robot with every joint at the lambda
-    ceiling (inf when that has no certificate): the smallest target it can be designed for."""
+def _ceiling_design(robot, reference, rate, variant, sensors, sensor_models, initial_error,
+                    payload_change, p1, problem):
+    """The certified bounds of the robot with every joint at the lambda ceiling, or None
+    when that has no certificate."""
     try:
         best = derive_bounds(robot, reference, "auto-ceiling", None, rate, initial_error, p1,
                              sensors, (problem.K - 1) / rate, problem.substeps, variant,
                              sensor_models, payload_change)
     except InfeasibleError:
+        return None
+    return best if best.certified else None
+
+
+def _quote(ceiling) -> float:
+    """The smallest target [rad] to quote from the ceiling design (inf without one): its
+    largest envelope, over 1 - 2 MARGIN (a joint-by-joint design keeps its envelope within that
+    share of the target; the ceiling design meets any target at or above its envelope)."""
+    if ceiling is None:
         return math.inf
-    # A design keeps its envelope within 1 - 2 MARGIN of the target: the target that is
-    # reachable is the envelope over that.
-    return (max(j.predicted_bound for j in best.joints) / (1.0 - 2 * MARGIN) if best.certified
-            else math.inf)
+    return max(j.predicted_bound for j in ceiling.joints) / (1.0 - 2 * MARGIN)
 
 
 def _unreachable(joint: str, rate: float, target: float, reach: float) -> InfeasibleError:
