@@ -90,7 +90,8 @@ CORNERS = ((1, 1, 1, 0), (0, 0, 0, 1), (1, 0, 1, 0), (0, 1, 1, 1))
 
 def corner_friction(setup, corner) -> tuple:
     """True friction at a corner of every joint's datasheet box (``corner``: per parameter b,
-    f_c, f_s, f_tau, 1 = the range's top), constant in position, with f_q at +rho_f."""
+    f_c, f_s, f_tau, 1 = the range's top), constant in position, with f_q at +rho_f (varying
+    with position at 3 per rad, or the datasheet's spatial frequency if that is lower)."""
     from mrr_toolkit.plant import TrueFriction
 
     out = []
@@ -98,7 +99,8 @@ def corner_friction(setup, corner) -> tuple:
         fs = sheet.friction
         mean = np.where(np.array(corner) == 1, fs.high.as_array(), fs.low.as_array())
         out.append(TrueFriction(tuple(float(m) for m in mean), (0.0,) * 4, (1.0,) * 4,
-                                (0.0,) * 4, float(fs.rho_f), 3.0, 0.0))
+                                (0.0,) * 4, float(fs.rho_f), min(3.0, fs.spatial_frequency),
+                                0.0))
     return tuple(out)
 
 

@@ -526,6 +526,13 @@ class EnvelopeProblem:
         d = self.delay_steps[i] if self.variant == "paper" else 0.0
         return int(math.floor(d)), d - math.floor(d)
 
+    def _chain(self, i: int) -> int:
+        """Sample boundaries between the oldest plant step a reading of joint i interpolates
+        and the sample it is used in: the change of an acceleration over that span is at most
+        this many of its changes across one boundary (``de_ddot``)."""
+        a, frac = self._delay(i)
+        return a + (2 if frac > 0 else 1)
+
     def _kappa(self, i: int, loop: JointLoop, k: int) -> float:
         """Slope [1/s] of the robust term u_u = -rho_f sat(r / eps) per unit M + mu0 at
         sample k: within its boundary layer (|r| <= eps) u_u is exactly -kappa r_k, a part of
@@ -594,11 +601,11 @@ class EnvelopeProblem:
             dev_w = _window_max(dev_rho, b, 0)
             # What the late reading misses of the other joints' accelerations and of e, e_dot:
             # their change over the reading window (b samples), not twice their size.
-            a_d, _ = self._delay(i)
+            chain = self._chain(i)
             d_other = np.zeros(K)
             for j in range(self.n):
                 if j != i and prof.S[i, j] > 0:
-                    change = np.minimum((a_d + 1) * _window_max(A["dedd"][j], b, 0),
+                    change = np.minimum(chain * _window_max(A["dedd"][j], b, 0),
                                         2.0 * _window_max(A["edd"][j], b, 0))
                     d_other += prof.S[i, j] * change
             timing = (d_other + (b + 1) * T * (prof.Bq[i] @ A["ed"] + prof.Bv[i] @ A["edd"]))
@@ -747,10 +754,9 @@ class EnvelopeProblem:
         b + 1 samples the readings are of the plant at rest, before the reference started: there
         the last form alone."""
         b = self.back[i]
-        a_d, _ = self._delay(i)
         whole = 2.0 * dS * _window_max(qdd_err, b, 0)
         change = (self.jerk[i] * (b + 1) * self.T
-                  + np.minimum((a_d + 1) * _window_max(A["dedd"][i], b, 0),
+                  + np.minimum(self._chain(i) * _window_max(A["dedd"][i], b, 0),
                                2.0 * _window_max(A["edd"][i], b, 0)))
         split = dS * change + np.minimum(2.0 * dS, self.dS_lag[i]) * _window_max(qdd_err, b, 0)
         out = np.minimum(whole, split)
