@@ -45,7 +45,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .catalog import FRICTION_NAMES, SensorSpec
-from .envelope import MARGIN, Certificate, EnvelopeProblem, joint_loop
+from .envelope import MARGIN, MAX_PASSES, Certificate, EnvelopeProblem, joint_loop
 from .errors import ConfigError, InfeasibleError
 from .friction import linearisation_remainder_bound, parameter_split, regressor_bounds
 from .gains import PAPER_GAINS, Channel, Gains, auto_gains, epsilon_of, gains_at_lambda
@@ -494,38 +494,40 @@ def _design_on_envelope(problem, robot, i, channels, pairs, triples, M, rate, ta
     view = _JointView(None, channels, pairs, triples)
     tried: dict = {}
 
-    def attempt(idx: int):
+    def attempt(idx: int, passes: int = MAX_PASSES, give_up: float = math.inf):
         if idx not in tried:
             lam = float(_LAMBDA_FRACTIONS[idx] * lambda_ceiling(rate))
             gains = gains_at_lambda(channels, M, lam, rate)
             loop = joint_loop(robot, i, view._replace(gains=gains), variant, index)
             trial = {key: val.copy() for key, val in assumed.items()}
-            env, closed = problem.settle_joint(i, loop, trial)
+            env, closed = problem.settle_joint(i, loop, trial, passes, give_up)
             ok = closed and env.max_error <= target * (1.0 - 2 * MARGIN)
-            tried[idx] = (ok, gains, trial, closed)
+            tried[idx] = (ok, gains, trial, closed, env.max_error)
         return tried[idx]
 
     # The envelope mostly shrinks as lambda grows: bisect for the least lambda that meets the
     # target. It need not (the robust terms and the sensor's lag grow with the loop too), so a
     # ceiling whose certificate closes but misses the target is not the end: every other lambda
-    # below it is tried. (One that does not close at the ceiling is not tried lower: each such
-    # attempt costs the fixed point's every pass.)
+    # below it is tried, if the ceiling's envelope is within twice the target (each with half the
+    # passes). A trial stops once its envelope is past the target: the passes only add to it.
+    # One that does not close at the ceiling is not tried lower.
     top = len(_LAMBDA_FRACTIONS) - 1
-    ok, _, _, closed = attempt(top)
+    ok, _, _, closed, reached = attempt(top)
     hi = top
     if not ok:
-        hi = next((idx for idx in range(top - 2, -1, -2) if attempt(idx)[0]), None) \
-            if closed else None
+        near = closed and reached <= 2.0 * target
+        hi = next((idx for idx in range(top - 2, -1, -2)
+                   if attempt(idx, MAX_PASSES // 2, target)[0]), None) if near else None
         if hi is None:
             return None, closed
     lo = -1
     while hi - lo > 1:
         mid = (lo + hi) // 2
-        if attempt(mid)[0]:
+        if attempt(mid, give_up=target)[0]:  # past the target it cannot come back
             hi = mid
         else:
             lo = mid
-    _, gains, trial, _ = tried[hi]
+    _, gains, trial, _, _ = tried[hi]
     for key in assumed:
         assumed[key][i] = trial[key][i]
     return gains, True

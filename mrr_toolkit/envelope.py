@@ -367,12 +367,19 @@ def _worst_pulses(P: np.ndarray, heads: np.ndarray, tails: np.ndarray, n_p: int,
     return out
 
 
+#: Largest K * kernel length [-] convolved directly rather than by FFT (measured break-even).
+_DIRECT_MAX = 400_000
+
+
 def _causal(W, g):
     """y[k] >= sum_j g[k - j] W[j] for k < K: a causal convolution with the truncated kernel
     ``g = (head, tail)`` (overlap-add FFT), its cut tail counted at max W."""
     head, tail = g
     K = W.size
-    y = oaconvolve(W, head)[:K] if head.size > 1 else W * head[0]
+    if head.size > 1 and K * min(K, head.size) > _DIRECT_MAX:
+        y = oaconvolve(W, head)[:K]
+    else:  # short: a direct sum is faster than the transforms' set-up
+        y = np.convolve(W, head[:K])[:K]
     return np.maximum(y, 0.0) * (1.0 + 1e-9) + tail * float(W.max(initial=0.0)) + 1e-300
 
 
@@ -943,15 +950,17 @@ class EnvelopeProblem:
         for key, val in EnvelopeProblem._fields(env):
             A[key][i] = np.maximum(A[key][i], (1.0 + MARGIN) * val)
 
-    def settle_joint(self, i: int, loop: JointLoop, A: dict) -> tuple[JointEnvelope, bool]:
+    def settle_joint(self, i: int, loop: JointLoop, A: dict, passes: int = MAX_PASSES,
+                     give_up: float = DIVERGED) -> tuple[JointEnvelope, bool]:
         """Joint i's own fixed point with the other joints' assumptions held: (envelope,
-        closed). ``A`` is updated in place with joint i's inflated envelope."""
+        closed). ``A`` is updated in place with joint i's inflated envelope. A design's trials
+        may stop sooner: after ``passes``, or once the envelope passes ``give_up`` [rad]."""
         env = None
-        for _ in range(MAX_PASSES):
+        for _ in range(passes):
             with np.errstate(over="ignore", invalid="ignore"):
                 env = self.joint_pass(i, loop, A)
             if not (np.isfinite(env.e_plant).all() and np.isfinite(env.e_ddot).all()
-                    and env.e_plant.max() <= DIVERGED):
+                    and env.e_plant.max() <= min(DIVERGED, give_up)):
                 return env, False
             if self._within(env, A, i):
                 return env, True

@@ -113,7 +113,7 @@ def _stribeck_slope(f_s: float, f_tau: float) -> float:
 
 #: max over x >= 0 of |2 x (1 - x^2) exp(-x^2)| (x = sqrt(f_tau) v), rounded up: the slope of
 #: v^2 exp(-f_tau v^2) is at most this over sqrt(f_tau).
-_Y4_SLOPE = 0.5866
+_Y4_SLOPE = 0.5873
 
 
 def rate_bounds(spec: FrictionSpec, v_abs, a_abs):

@@ -186,7 +186,8 @@ def simulate_mujoco(robot: RobotModel, controller: DistributedController, refere
     tau = np.zeros(n)
     meas = np.zeros(n)
     true_now = np.zeros(n)
-    change_k = None if payload_change is None else int(round(payload_change[0] * rate))
+    change_k = None if payload_change is None else int(np.argmax(
+        np.r_[np.arange(steps) * T >= payload_change[0] - 1e-12, True]))
     check_every = max(1, min(256, int(rate / 50)))
     rv, ra = plant.rotor_v_adr, plant.act
     diverged = None

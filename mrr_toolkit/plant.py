@@ -56,12 +56,14 @@ class TrueFriction:
         return self.mean[p] - abs(self.amp[p]), self.mean[p] + abs(self.amp[p])
 
 
-def paper_friction(spec, freq: float = 10.0, fq_freq: float = 3.0) -> TrueFriction:
+def paper_friction(spec, freq: float | None = None, fq_freq: float | None = None) -> TrueFriction:
     """The section 4 law from a datasheet: mean = mid-range, amplitude = half-width, sin(10 q);
-    f_q = rho_f sin(3 q). For the paper's modules this is exactly the paper's friction."""
+    f_q = rho_f sin(3 q). For the paper's modules this is exactly the paper's friction. A
+    frequency not given [1/rad] is the law's, or the datasheet's spatial frequency if lower."""
     low, high = spec.low.as_array(), spec.high.as_array()
     mid, half = 0.5 * (low + high), 0.5 * (high - low)
-    freq, fq_freq = (min(x, spec.spatial_frequency) for x in (freq, fq_freq))
+    freq = min(10.0, spec.spatial_frequency) if freq is None else freq
+    fq_freq = min(3.0, spec.spatial_frequency) if fq_freq is None else fq_freq
     return TrueFriction(tuple(mid), tuple(half), (freq,) * 4, (0.0,) * 4, spec.rho_f, fq_freq,
                         0.0)
 

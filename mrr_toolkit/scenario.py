@@ -15,7 +15,8 @@ scenario:
   friction: {law: datasheet, range_scale: 1.0, freq: 10.0, fq_freq: 3.0}
   #   or {law: given, b: [1.5, 0.3], f_c: [3.5, 0.7], f_s: [5, 1], f_tau: [100, 20], f_q: 0.5}
   #   ([mean, amplitude] of p(q) = mean + amplitude sin(freq q); f_q = f_q sin(fq_freq q)),
-  #   the same true friction on every joint
+  #   the same true friction on every joint; freq and fq_freq [1/rad] not given: 10 and 3, or
+  #   a datasheet's spatial_frequency where lower (given faster than it: flagged in the run)
   sensor: {ripple: 0.0, nonlinearity: 0.0, delay: 0.0, noise: 0.0, resolution: 0.0,
            ripple_mode: reading, ripple_per_rev: 1.0, ripple_frequency: 0.0}
   payload_change: {time: 9.0, mass: 2.0, com: [0.05, 0, 0], inertia: {ixx: .., iyy: .., izz: ..}}
@@ -84,8 +85,8 @@ class Scenario:
     friction_law: str = "datasheet"
     friction_given: tuple | None = None
     range_scale: float = 1.0
-    friction_freq: float = 10.0
-    fq_freq: float = 3.0
+    friction_freq: float | None = None
+    fq_freq: float | None = None
     sensor: Mapping = dataclasses.field(default_factory=dict)
     ripple_mode: str = "reading"
     ripple_per_rev: float = 1.0
@@ -274,8 +275,10 @@ def parse_scenario(config: RobotConfig, overrides: Mapping | None = None) -> Sce
         ff.fail("law", law, "expected 'datasheet' (the section 4 law from each datasheet "
                             "range) or 'given' (values in the scenario)")
     range_scale = ff.number("range_scale", 1.0, low=0, high=100.0)
-    freq = ff.number("freq", 10.0, low=0, high=1e4, unit="1/rad")
-    fq_freq = ff.number("fq_freq", 3.0, low=0, high=1e4, unit="1/rad")
+    # Not given: the section 4 law's 10 and 3 per rad, or each datasheet's spatial frequency if
+    # lower. Given: as given (a run faster than a datasheet allows is flagged, not slowed).
+    freq = ff.number("freq", low=0, high=1e4, unit="1/rad") if ff.has("freq") else None
+    fq_freq = ff.number("fq_freq", low=0, high=1e4, unit="1/rad") if ff.has("fq_freq") else None
     ff.finish()
 
     sf = f.sub("sensor", {})

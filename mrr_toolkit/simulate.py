@@ -222,7 +222,9 @@ def simulate(robot: RobotModel, controller: DistributedController, references, f
     reversals = 0
     diverged = None
     last = steps
-    change_k = None if payload_change is None else int(round(payload_change[0] * rate))
+    # The first sample at or after the change's time, as the certificate's sensor profile has it.
+    change_k = None if payload_change is None else int(np.argmax(
+        np.r_[np.arange(steps) * (1.0 / rate) >= payload_change[0] - 1e-12, True]))
     crba, nle, rnea = pin.crba, pin.nonLinearEffects, pin.rnea
     xq, xqd = X[X_Q], X[X_QD]  # views: Pinocchio reads the state in place
     check_every = max(1, min(256, int(rate / 50)))  # divergence checked at least every 20 ms

@@ -75,10 +75,15 @@ def scenario_friction(s: Scenario, robot: RobotModel) -> tuple:
     values the scenario gives (the same on every joint)."""
     if s.friction_given is not None:
         pairs, fq = s.friction_given
-        f = TrueFriction(tuple(p[0] for p in pairs),
-                         tuple(p[1] * s.range_scale for p in pairs), (s.friction_freq,) * 4,
-                         (0.0,) * 4, fq, s.fq_freq, 0.0)
-        return (f,) * robot.n
+        out = []
+        for sheet in robot.modules:
+            omega = sheet.friction.spatial_frequency
+            freq = min(10.0, omega) if s.friction_freq is None else s.friction_freq
+            fq_freq = min(3.0, omega) if s.fq_freq is None else s.fq_freq
+            out.append(TrueFriction(tuple(p[0] for p in pairs),
+                                    tuple(p[1] * s.range_scale for p in pairs), (freq,) * 4,
+                                    (0.0,) * 4, fq, fq_freq, 0.0))
+        return tuple(out)
     out = []
     for sheet in robot.modules:
         f = paper_friction(sheet.friction, s.friction_freq, s.fq_freq)
@@ -253,9 +258,12 @@ def check_run(setup: Setup, run: SimResult, friction=None) -> tuple[list, list]:
         e = run.e[after, i] if after.any() else run.e[:, i]
         e_p = np.abs(ep[after_p, i] if after_p.any() else ep[:, i])
         use = math.nan
-        if cert is not None and cert.certified and run.e_plant is not None:
-            # The run against its envelope at every plant step, from t = 0.
+        if cert is not None and cert.certified:
+            # The run against its envelope at every plant step, from t = 0 (a plant that
+            # records only the control samples, MuJoCo's: at those).
             env = cert.joints[i].e_plant
+            if run.e_plant is None:
+                env = env[::s.substeps]
             m = min(env.size, ep.shape[0])
             ratio = np.abs(ep[:m, i]) / np.maximum(env[:m], 1e-300)
             use = float(ratio.max())
@@ -502,6 +510,15 @@ def verify(s: Scenario, samples: int = 0, progress=None, workers: int | None = N
     worst, reasons = _merge(all_checks, all_reasons, setup.robot.n)
     sim_s = float(run.t[-1]) if len(run.t) else 0.0
     status = "fail" if reasons else "pass"
+    if not reasons and setup.bounds.certified and plant != "pinocchio":
+        # The certificate is derived for the toolkit's plant (constant acceleration over each
+        # of its steps); another engine integrates its own way: a cross-check, not a proof.
+        use = max((c.envelope_use for c in worst if math.isfinite(c.envelope_use)),
+                  default=math.nan)
+        status = "not-certified"
+        reasons = [f"the certificate covers the toolkit's own plant, not {plant}'s: this run "
+                   f"is a cross-check (it stays within the envelope at its control samples, "
+                   f"using {use:.0%} of it at most)"]
     if not reasons and not setup.bounds.certified:
         status = "not-certified"
         cert = setup.bounds.certificate

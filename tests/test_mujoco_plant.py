@@ -63,3 +63,18 @@ def test_spatial_arm_tracks_on_mujoco():
     pin_run, mj_run = setup.run(), run_setup_mujoco(setup)
     ratio = np.abs(mj_run.e).max(axis=0) / np.abs(pin_run.e).max(axis=0)
     assert np.all((ratio > 0.5) & (ratio < 1.5)), ratio
+
+
+def test_a_mujoco_run_is_a_cross_check_never_called_verified():
+    """The certificate is derived for the toolkit's plant: on MuJoCo the verdict is at best
+    not-certified, and the run is held against the envelope at its control samples (the paper
+    robot's MuJoCo run creeps at j1's reversal near 2.8 s, past the envelope there)."""
+    from mrr_toolkit.verify import verify
+
+    short, _, _ = verify(load_scenario(None, {"duration": 1.0}), plant="mujoco")
+    assert short.status == "not-certified"
+    assert "cross-check" in short.reasons[0]
+    assert all(0 < j.envelope_use <= 1 for j in short.joints)
+    longer, _, _ = verify(load_scenario(None, {"duration": 3.0}), plant="mujoco")
+    assert longer.status == "fail"
+    assert any("leaves its certified envelope" in r for r in longer.reasons)

@@ -160,3 +160,19 @@ def test_a_payload_change_mid_run_is_felt_only_through_the_sensors():
     assert not np.allclose(run.tau_s[-1], base.tau_s[-1])
     for i, jb in enumerate(heavy.bounds.joints):
         assert np.abs(run.e[:, i]).max() <= jb.predicted_bound
+
+
+def test_a_payload_change_between_samples_acts_from_the_next_sample_as_certified():
+    """The plant adds the payload at the first control sample at or after its time, the sample
+    from which the certificate's sensor profile carries it (not the nearest one)."""
+    def run_at(time):
+        s = load_scenario("paper_planar3", {"duration": 0.6, "payload_change": {
+            "time": time, "mass": 5.0, "com": [0.5, 0, 0]}})
+        setup = prepare(s)
+        return setup.run().tau_s, setup.bounds.certificate.joints[0].e_plant
+
+    just_after, env_a = run_at(0.5021)   # nearest sample 502, next 503
+    late, env_b = run_at(0.5029)         # nearest and next 503
+    on_time, _ = run_at(0.502)
+    assert np.array_equal(just_after, late) and np.array_equal(env_a, env_b)
+    assert not np.array_equal(just_after, on_time)
