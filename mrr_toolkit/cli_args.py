@@ -56,8 +56,8 @@ def add_verify_arguments(p) -> None:
     p.add_argument("--seed", type=int, default=None)
     p.add_argument("--plant", choices=("pinocchio", "mujoco"), default="pinocchio",
                    help="the engine of the runs: pinocchio (the exact plant the certificate "
-                        "models, default) or mujoco (the exported MJCF, a second engine; needs "
-                        "the mujoco extra)")
+                        "models, default) or mujoco (the exported MJCF, a second engine: a "
+                        "cross-check, at best not certified; needs the mujoco extra)")
     p.add_argument("--report", default=None, metavar="DIR",
                    help="also write the bound report of this scenario into DIR (as "
                         "`mrr-config report`)")

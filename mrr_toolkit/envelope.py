@@ -97,7 +97,7 @@ from .friction import (estimate_box_bounds, parameter_split, rate_bounds, sign_p
 from .sensor_load import SENSITIVITY_MARGIN, reference_sensor_profile
 
 #: Largest variation of a joint's own load inertia within one segment, relative to M + mu.
-SEGMENT_TOLERANCE = 0.1
+SEGMENT_TOLERANCE = 0.03
 #: Inflation of the assumed envelopes over the computed ones in the fixed point.
 MARGIN = 0.05
 #: Passes of the fixed point before giving up.
@@ -533,12 +533,13 @@ class EnvelopeProblem:
         d = self.delay_steps[i] if self.variant == "paper" else 0.0
         return int(math.floor(d)), d - math.floor(d)
 
-    def _chain(self, i: int) -> int:
-        """Sample boundaries between the oldest plant step a reading of joint i interpolates
-        and the sample it is used in: the change of an acceleration over that span is at most
-        this many of its changes across one boundary (``de_ddot``)."""
+    def _chain(self, i: int) -> float:
+        """How many of an acceleration's changes across one sample boundary (``de_ddot``) its
+        change from a reading of joint i to the sample the reading is used in can hold: a
+        reading interpolates (1 - frac) of a plant step a + 1 boundaries back and frac of one
+        a + 2 back, so a + 1 + frac."""
         a, frac = self._delay(i)
-        return a + (2 if frac > 0 else 1)
+        return a + 1.0 + frac
 
     def _kappa(self, i: int, loop: JointLoop, k: int) -> float:
         """Slope [1/s] of the robust term u_u = -rho_f sat(r / eps) per unit M + mu0 at
