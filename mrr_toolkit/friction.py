@@ -168,6 +168,24 @@ def sign_pulse(spec: FrictionSpec) -> float:
     return nom.f_c + nom.f_s + hi.f_c + hi.f_s
 
 
+def _speeds(v_lo, v_hi) -> tuple:
+    """(crosses, a, b): whether each window [v_lo, v_hi] holds 0, and the least and largest
+    |qd| [rad/s] in it."""
+    crosses = (v_lo <= 0.0) & (v_hi >= 0.0)
+    a = np.where(crosses, 0.0, np.minimum(np.abs(v_lo), np.abs(v_hi)))
+    return crosses, a, np.maximum(np.abs(v_lo), np.abs(v_hi))
+
+
+def _peak(m_hi, m_lo, a, b, L: float, n_split: int) -> np.ndarray:
+    """max over u in [a, b] of max(|m_hi(u)|, |m_lo(u)|): ``n_split`` sub-intervals' end points
+    plus the margin of a Lipschitz constant ``L``, so an upper bound."""
+    peak = np.zeros_like(a)
+    for j in range(n_split + 1):
+        u = a + (b - a) * (j / n_split)
+        peak = np.maximum(peak, np.maximum(np.abs(m_hi(u)), np.abs(m_lo(u))))
+    return peak + L * (b - a) / (2 * n_split)
+
+
 def window_bounds(spec: FrictionSpec, v_lo, v_hi, dv, n_split: int = 24,
                   viscous: bool = True):
     """Friction mismatch bounds over velocity windows, for the certified envelope.
@@ -191,10 +209,7 @@ def window_bounds(spec: FrictionSpec, v_lo, v_hi, dv, n_split: int = 24,
     """
     v_lo, v_hi, dv = (np.asarray(x, float) for x in (v_lo, v_hi, dv))
     nom, lo, hi = spec.nominal, spec.low, spec.high
-    crosses = (v_lo <= 0.0) & (v_hi >= 0.0)
-    a = np.where(crosses, 0.0, np.minimum(np.abs(v_lo), np.abs(v_hi)))
-    b = np.maximum(np.abs(v_lo), np.abs(v_hi))
-
+    crosses, a, b = _speeds(v_lo, v_hi)
     vb = 1.0 if viscous else 0.0
 
     def m_hi(u):
@@ -207,11 +222,7 @@ def window_bounds(spec: FrictionSpec, v_lo, v_hi, dv, n_split: int = 24,
 
     L = (vb * max(abs(nom.b - lo.b), abs(nom.b - hi.b)) + _stribeck_slope(nom.f_s, nom.f_tau)
          + _stribeck_slope(hi.f_s, hi.f_tau))
-    peak = np.zeros_like(a)
-    for j in range(n_split + 1):
-        u = a + (b - a) * (j / n_split)
-        peak = np.maximum(peak, np.maximum(np.abs(m_hi(u)), np.abs(m_lo(u))))
-    peak += L * (b - a) / (2 * n_split)
+    peak = _peak(m_hi, m_lo, a, b, L, n_split)
     hat_slope = vb * abs(nom.b) + _stribeck_slope(nom.f_s, nom.f_tau)
     F = peak + hat_slope * dv + vb * spec.rho_f
     P = np.where(crosses, nom.f_c + nom.f_s + vb * abs(nom.b) * b + hi.f_c + hi.f_s
@@ -243,9 +254,7 @@ def estimate_box_bounds(spec: FrictionSpec, v_lo, v_hi, dv, n_split: int = 24,
     ``viscous=False``: the sign-dependent parts alone (no b, no rho_f)."""
     v_lo, v_hi, dv = (np.asarray(x, float) for x in (v_lo, v_hi, dv))
     nom, lo, hi = spec.nominal, spec.low, spec.high
-    crosses = (v_lo <= 0.0) & (v_hi >= 0.0)
-    a = np.where(crosses, 0.0, np.minimum(np.abs(v_lo), np.abs(v_hi)))
-    b = np.maximum(np.abs(v_lo), np.abs(v_hi))
+    _, a, b = _speeds(v_lo, v_hi)
     vb = 1.0 if viscous else 0.0
     wb, wc = vb * (hi.b - lo.b), hi.f_c - lo.f_c
     t_up, t_dn = hi.f_tau - nom.f_tau, nom.f_tau - lo.f_tau   # (f_tau' - hat f_tau) range
@@ -266,11 +275,7 @@ def estimate_box_bounds(spec: FrictionSpec, v_lo, v_hi, dv, n_split: int = 24,
     tau_part = nom.f_s * max(t_up, t_dn) * y4_slope
     L = (wb + _stribeck_slope(hi.f_s, max(hi.f_tau, nom.f_tau))
          + _stribeck_slope(hi.f_s, nom.f_tau) + tau_part)
-    peak = np.zeros_like(a)
-    for j in range(n_split + 1):
-        u = a + (b - a) * (j / n_split)
-        peak = np.maximum(peak, np.maximum(np.abs(m_hi(u)), np.abs(m_lo(u))))
-    peak += L * (b - a) / (2 * n_split)
+    peak = _peak(m_hi, m_lo, a, b, L, n_split)
     model_slope = (vb * max(abs(lo.b), abs(hi.b)) + _stribeck_slope(hi.f_s, nom.f_tau)
                    + tau_part)
     return peak + model_slope * dv + vb * spec.rho_f
