@@ -280,7 +280,11 @@ def datasheet_from_data(path, entry, index: int) -> tuple[str, JointModule]:
             "friction": {"nominal": friction["nominal"],
                          "range": {k: [friction["low"][k], friction["high"][k]]
                                    for k in ("b", "f_c", "f_s", "f_tau")},
-                         "rho_f": friction["rho_f"]},
+                         "rho_f": friction["rho_f"],
+                         # checked like a catalogue's; files written before it was a field
+                         # have the default
+                         **({"spatial_frequency": friction["spatial_frequency"]}
+                            if "spatial_frequency" in friction else {})},
             "sensor": d["sensor"]}
     except (KeyError, TypeError) as exc:
         _fail(path, f"<mrr_toolkit> module {module_id}: module data is incomplete (no "

@@ -103,3 +103,27 @@ def test_bounds_follow_the_scenario_that_verify_runs(tmp_path, capsys):
     assert bounds["preset"] == "auto" and bounds["target_error"] == 1e-3
     assert [j["predicted_bound"] for j in bounds["joints"]] == \
         [j["predicted_bound"] for j in verdict["joints"]]
+
+
+def test_a_built_urdf_carries_the_friction_spatial_frequency(tmp_path, capsys):
+    """The datasheet's spatial frequency rides in the URDF's module data and is checked there:
+    the URDF's bounds are its configuration's, and a bad value is one line."""
+    data = robot_data("paper_planar3")
+    for m in data["modules"][1:]:
+        m["overrides"] = {"friction": {"spatial_frequency": 500.0}}
+    cfg = write_yaml(tmp_path / "fast.yaml", data)
+    urdf = tmp_path / "fast.urdf"
+    assert main(["build", str(cfg), "-o", str(urdf)]) == 0
+    a, b = tmp_path / "a.json", tmp_path / "b.json"
+    assert main(["bounds", str(cfg), "--duration", "1", "--json", str(a)]) == 0
+    assert main(["bounds", str(urdf), "--duration", "1", "--json", str(b)]) == 0
+    capsys.readouterr()
+    assert json.loads(a.read_text())["joints"] == json.loads(b.read_text())["joints"]
+    from mrr_toolkit.api import robot_model
+
+    assert {m.friction.spatial_frequency for m in robot_model(str(urdf)).modules} == {500.0}
+    bad = tmp_path / "bad.urdf"
+    text = urdf.read_text()
+    assert text.count("spatial_frequency&quot;:500.0") == 3
+    bad.write_text(text.replace("spatial_frequency&quot;:500.0", "spatial_frequency&quot;:-5.0"))
+    _one_line_error(run_script(["bounds", str(bad)]), "spatial_frequency", ">= 0")
