@@ -83,7 +83,8 @@ def linearisation_remainder_bound(spec: FrictionSpec, n_v: int = 20001, n_tau: i
     ``R = f_s (exp(-f_tau v^2) - exp(-hf_tau v^2)) + hf_s v^2 exp(-hf_tau v^2) (f_tau - hf_tau)``
     (b and f_c enter linearly). R is linear in f_s, so the ends of its range suffice; over v^2 and
     f_tau it is evaluated on a grid (v^2 up to where every exponential has decayed below 1e-12)
-    and a Lipschitz margin for the grid spacing is added, so the value is an upper bound.
+    and a Lipschitz margin for the grid spacing is added, so the value is an upper bound; never
+    above the closed form max |f_s| + hat f_s max |f_tau - hat f_tau| / (e hat f_tau).
     """
     hs, ht = spec.nominal.f_s, spec.nominal.f_tau
     t_lo, t_hi = spec.low.f_tau, spec.high.f_tau
@@ -103,7 +104,13 @@ def linearisation_remainder_bound(spec: FrictionSpec, n_v: int = 20001, n_tau: i
     dR_dw = s_abs * (t_hi + ht) + hs * max(abs(t_hi - ht), abs(t_lo - ht))
     # dR/dt = -s w e^{-t w} + hs w e^{-ht w}, and w e^{-t w} <= 1 / (e t)
     dR_dt = s_abs / (math.e * t_min) + (hs / (math.e * ht) if ht > 0 else hs * w_max)
-    return peak + 0.5 * (dR_dw * dw + dR_dt * dt)
+    grid = peak + 0.5 * (dR_dw * dw + dR_dt * dt)
+    # Where a range of f_tau reaches 0 the grid's span and margin grow without bound; the first
+    # term of R is a difference of two values in [0, 1] times f_s, and w e^{-ht w} <= 1 / (e ht).
+    spread = max(abs(t_hi - ht), abs(t_lo - ht))
+    closed = s_abs + (hs * spread / (math.e * ht) if ht > 0
+                      else (math.inf if hs * spread > 0 else 0.0))
+    return min(grid, closed)
 
 
 def _stribeck_slope(f_s: float, f_tau: float) -> float:

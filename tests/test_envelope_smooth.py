@@ -231,3 +231,20 @@ def test_spatial_frequency_is_a_datasheet_field_checked_and_simulated(tmp_path):
     r = run_script(["bounds", str(write_yaml(tmp_path / "bad.yaml", data))])
     assert r.code == 2 and "spatial_frequency" in r.err and "Traceback" not in r.err
     assert len(r.err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("tau_low", [0.0, 1e-3, 1.0, 80.0])
+def test_the_linearisation_remainder_stays_finite_where_the_f_tau_range_reaches_zero(tau_low):
+    """sup |R| over the box and all speeds, against brute force on a log grid of v^2: an upper
+    bound, and never above the closed form max f_s + hat f_s max|f_tau - hat f_tau| / (e hat
+    f_tau) (a range from 0 once gave 2e12 N m against a supremum of 6)."""
+    from mrr_toolkit.friction import linearisation_remainder_bound
+
+    spec = FrictionSpec(FrictionParams(1.2, 3.0, 4.0, 80.0), FrictionParams(1.2, 2.8, 4.0, tau_low),
+                        FrictionParams(1.8, 4.2, 6.0, 120.0), 0.5)
+    bound = linearisation_remainder_bound(spec)
+    w = np.geomspace(1e-8, 1e8, 100001)[:, None]
+    t = np.linspace(tau_low, 120.0, 121)[None, :]
+    brute = max(np.abs(fs * (np.exp(-t * w) - np.exp(-80.0 * w))
+                       + 4.0 * w * np.exp(-80.0 * w) * (t - 80.0)).max() for fs in (4.0, 6.0))
+    assert brute <= bound <= 6.0 + 4.0 * (80.0 - tau_low) / (np.e * 80.0) + 1e-12
