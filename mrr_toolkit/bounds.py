@@ -587,11 +587,38 @@ def _round_up(v: float) -> float:
     return float(f"{math.ceil(v / step - 1e-9) * step:.2g}")
 
 
+def _saturation(problem, robot) -> tuple:
+    """Reasons why the reference alone, tracked exactly, drives a motor past its torque limit
+    or a sensor past its full scale: then every run saturates, and the certificate, which
+    models an unsaturated loop, cannot cover it. The motor's need is |M qdd_d + tau_s / gamma|
+    less the most friction the datasheet allows (so a lower bound)."""
+    K = problem.K
+    tau_s = problem.profile.tau_ref[:K]
+    why = []
+    for i, (name, sheet) in enumerate(zip(robot.joint_names, robot.modules)):
+        fr = sheet.friction
+        friction = (fr.high.b * problem.qd_abs[:, i] + fr.high.f_c + fr.high.f_s + fr.rho_f)
+        need = np.abs(float(robot.M_i[i]) * problem.qdd_k[:, i] + tau_s[:, i] / robot.gear[i])
+        need = float(np.max(need - friction))
+        if need > sheet.motor_torque_limit:
+            why.append(f"{name}: no certificate: the reference alone needs at least {need:.4g} "
+                       f"N m of its motor, above the limit {sheet.motor_torque_limit:g} N m "
+                       "(the certificate models an unsaturated loop)")
+        peak = float(np.max(np.abs(tau_s[:, i])))
+        if peak > sheet.sensor.full_scale:
+            why.append(f"{name}: no certificate: the reference alone loads its sensor with "
+                       f"{peak:.4g} N m, beyond its full scale {sheet.sensor.full_scale:g} N m")
+    return tuple(why)
+
+
 def _certify(problem, robot, joints, variant):
     """The envelope certificate, and the joints' bounds replaced by the envelope's."""
     index = {name: i for i, name in enumerate(robot.joint_names)}
     loops = [joint_loop(robot, i, jb, variant, index) for i, jb in enumerate(joints)]
     cert = problem.certify(loops)
+    saturated = _saturation(problem, robot)
+    if cert.certified and saturated:
+        cert = dataclasses.replace(cert, certified=False, reasons=saturated)
     out = []
     for i, jb in enumerate(joints):
         if cert.certified:

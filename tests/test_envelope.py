@@ -281,3 +281,16 @@ def test_a_delayed_sensor_at_the_start_is_inside_the_certificate(tmp_path, rate)
     r = run_script(["verify", str(cfg), "--json", str(out)])
     assert r.code == 0, r.out + r.err
     assert all(0 < j["envelope_use"] <= 1 for j in json.loads(out.read_text())["joints"])
+
+
+def test_a_reference_that_saturates_a_motor_or_sensor_has_no_certificate(tmp_path):
+    """The certificate models an unsaturated loop: a motor too weak for the reference alone
+    (or a sensor too small for its load) is not called certified by bounds (exit 3)."""
+    data = robot_data("paper_planar3")
+    data["modules"][1]["overrides"] = {"motor": {"torque_limit": 1e-3}}
+    data["modules"][2]["overrides"] = {"sensor": {"full_scale": 1.0}}
+    cfg = write_yaml(tmp_path / "weak.yaml", data)
+    r = run_script(["bounds", str(cfg), "--duration", "1"])
+    assert r.code == 3, r.out + r.err
+    assert "the reference alone needs at least" in r.out
+    assert "j2: no certificate: the reference alone loads its sensor" in r.out
