@@ -14,6 +14,7 @@ bound does not cover), 130 interrupted (Ctrl-C).
 from __future__ import annotations
 
 import argparse
+import errno
 import os
 import sys
 
@@ -353,6 +354,10 @@ def main(argv: list[str] | None = None) -> int:
     """Run ``mrr-config`` with ``argv`` (default: ``sys.argv[1:]``); returns the exit code."""
     given = list(sys.argv[1:] if argv is None else argv)
     command = next((a for a in given if not a.startswith("-")), "")  # until parsed
+    if sys.stdout is None:  # started with standard output closed (`mrr-config ... >&-`)
+        print(f"mrr-config {command}: error: standard output is closed; redirect it to a file "
+              "or /dev/null".replace("mrr-config :", "mrr-config:"), file=sys.stderr)
+        return EXIT_BAD_INPUT
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
@@ -383,6 +388,13 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # `mrr-config build | head`
         _stdout_gone()
         return EXIT_OK
+    except OSError as exc:
+        if exc.errno != errno.ENOSPC:
+            return _internal_error(command, exc)
+        # The table or a message could not be printed: standard output's device is full.
+        print(f"mrr-config {command}: error: standard output cannot be written (no space left "
+              "on the device)".replace("mrr-config :", "mrr-config:"), file=sys.stderr)
+        return EXIT_BAD_INPUT
     except SystemExit:
         raise
     except Exception as exc:  # noqa: BLE001 - the last line of defence: one line, trace to a file

@@ -315,6 +315,16 @@ class Outputs:
         # Devices first (they cannot be staged): if one fails, no file has been replaced yet.
         order = sorted((s for s in self._slots if s.target is not None),
                        key=lambda s: not s.in_place)
+        with _signals_held():
+            self._replace(order)
+        for s in self._slots:
+            if s.target is None:
+                _write_stdout(s)
+        self._committed = True
+        self.discard()
+
+    def _replace(self, order) -> None:
+        """The renames (and device writes) in a row; a failure discards the temporaries."""
         for s in order:
             try:
                 if s.in_place:
@@ -332,19 +342,6 @@ class Outputs:
                                                    "device") from None
                 raise OutputFileError(s.given, f"{s.option}: cannot be written "
                                                f"({_reason(exc)})") from None
-        for s in self._slots:
-            if s.target is None:
-                out = sys.stdout
-                buffer = getattr(out, "buffer", None)
-                out.flush()
-                if buffer is not None:
-                    buffer.write(s.data)
-                    buffer.flush()
-                else:
-                    out.write(s.data.decode("utf-8", errors="replace"))
-                    out.flush()
-        self._committed = True
-        self.discard()
 
     def discard(self) -> None:
         """Remove every temporary (the declared outputs are left as they were)."""
@@ -450,3 +447,43 @@ def write_atomic_bytes(path: Path | str, data: bytes) -> None:
         slot = out.file("output", str(path), "file")
         out.put(slot, data)
         out.commit()
+
+
+@contextlib.contextmanager
+def _signals_held():
+    """Hold SIGINT and SIGTERM while the outputs are renamed into place, so that an interrupt
+    leaves all of them old or all new; it is delivered once the renames are done."""
+    import signal  # noqa: PLC0415
+    import threading  # noqa: PLC0415
+
+    held = {signal.SIGINT, signal.SIGTERM}
+    if not hasattr(signal, "pthread_sigmask") or threading.current_thread() is not \
+            threading.main_thread():
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def _write_stdout(s) -> None:
+    """An output for standard output, or one line if it is closed or cannot take it."""
+    out = sys.stdout
+    try:
+        if out is None or out.closed:
+            raise OSError(errno.EBADF, "it is closed")
+        buffer = getattr(out, "buffer", None)
+        out.flush()
+        if buffer is not None:
+            buffer.write(s.data)
+            buffer.flush()
+        else:
+            out.write(s.data.decode("utf-8", errors="replace"))
+            out.flush()
+    except (OSError, ValueError) as exc:
+        why = ("no space left on the device" if getattr(exc, "errno", None) == errno.ENOSPC
+               else _reason(exc) if isinstance(exc, OSError) else "it is closed")
+        raise OutputFileError("-", f"{s.option}: standard output cannot be written ({why})") \
+            from None

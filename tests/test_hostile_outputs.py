@@ -153,3 +153,44 @@ def test_build_leaves_an_srdf_it_did_not_write(cli, tmp_path):
     assert cli(["build", "-o", str(tmp_path / "robot.urdf")]).code == 0
     assert "exported by mrr-toolkit" in mine.read_text()
     assert cli(["build", "-o", str(tmp_path / "robot.urdf")]).err == ""
+
+
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="needs Linux's /dev/full")
+@pytest.mark.parametrize("options", [["--duration", "0.2"],
+                                     ["--duration", "0.2", "--json", "-", "-q"]])
+def test_standard_output_closed_or_full_is_one_line(options):
+    """Standard output closed (`>&-`) or on a full device: one line naming it, exit 2."""
+    import subprocess
+
+    from conftest import mrr_config_exe
+
+    for stdout in ("closed", "full"):
+        if stdout == "closed":
+            proc = subprocess.run([mrr_config_exe(), "bounds", *options], stdout=None,
+                                  stderr=subprocess.PIPE, text=True, timeout=120,
+                                  pass_fds=(), close_fds=True,
+                                  preexec_fn=lambda: os.close(1))
+        else:
+            with open("/dev/full", "w") as full:
+                proc = subprocess.run([mrr_config_exe(), "bounds", *options], stdout=full,
+                                      stderr=subprocess.PIPE, text=True, timeout=120)
+        lines = proc.stderr.strip().splitlines()
+        assert proc.returncode == 2, proc.stderr
+        assert len(lines) == 1 and "standard output" in lines[0], proc.stderr
+        assert "internal error" not in proc.stderr
+
+
+def test_an_interrupt_during_the_renames_waits_until_they_are_done():
+    """A Ctrl-C that lands while the outputs are renamed into place is delivered after the last
+    rename: the outputs are all old or all new, never a mix."""
+    import signal
+
+    from mrr_toolkit.files import _signals_held
+
+    done = []
+    with pytest.raises(KeyboardInterrupt):
+        with _signals_held():
+            os.kill(os.getpid(), signal.SIGINT)
+            done.append("first rename")
+            done.append("second rename")
+    assert done == ["first rename", "second rename"]
