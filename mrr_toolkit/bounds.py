@@ -260,7 +260,7 @@ def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
                   initial_error=None, p1: Property1 | None = None,
                   sensors=None, duration: float | None = None, substeps: int = 2,
                   variant: str = "paper", sensor_models=None,
-                  payload_change=None) -> BoundsReport:
+                  payload_change=None, _uncertified: str | None = None) -> BoundsReport:
     """Bounds, gains and predicted tracking bounds of every joint, from the base up.
 
     Args:
@@ -300,7 +300,8 @@ def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
         initial_error = [(0.0, 0.0)] * n
     p1 = p1 if p1 is not None else property1(robot)
     names = robot.joint_names
-    problem = assumed = uncertified = None
+    problem = assumed = None
+    uncertified = _uncertified
     if duration is not None:
         problem = _problem(robot, reference, rate, substeps, duration, variant, sensors,
                            sensor_models, initial_error, payload_change)
@@ -377,10 +378,15 @@ def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
                     raise _unreachable(names[i], rate, target_error, reach)
                 # No lambda gives a certificate: the controller is designed as before (the
                 # ultimate bound), and the report says that no certificate covers it.
-                uncertified = (f"{names[i]}: no certificate: no lambda up to "
-                               f"{lambda_ceiling(rate):g} 1/s closes the envelope's fixed "
-                               f"point at {rate:g} Hz; the gains are designed for the "
-                               "continuous-time ultimate bound")
+                why = (f"{names[i]}: no certificate: no lambda up to "
+                       f"{lambda_ceiling(rate):g} 1/s closes the envelope's fixed point at "
+                       f"{rate:g} Hz; the gains are designed for the continuous-time "
+                       "ultimate bound")
+                # Every joint's gains then come from its own continuous-time bound, as in the
+                # paper: none depends on the modules above it (the envelope does).
+                return derive_bounds(robot, reference, preset, target_error, rate,
+                                     initial_error, p1, sensors, duration, substeps, variant,
+                                     sensor_models, payload_change, _uncertified=why)
         if preset == "auto" and (problem is None or uncertified is not None):
             def design(target, ref=ref, e0=e0, ed0=ed0, M=M, d=d, channels_for=channels_for):
                 lam_guess = lambda_ceiling(rate)

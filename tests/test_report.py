@@ -140,6 +140,8 @@ def shown(text: str) -> list[float]:
 def same_number(shown_value: float, value) -> bool:
     """``shown_value`` is ``value`` as the report prints it (4 significant digits; coupling terms
     rounded to 12 decimals)."""
+    if value is None and shown_value is not None and math.isinf(shown_value):
+        return True  # the JSON writes a bound that is not finite as null, the page as ∞
     if value is None or shown_value is None:
         return value is None and shown_value is None
     value = float(value)
@@ -319,8 +321,10 @@ def test_reconfiguration_changes_nothing_below(planar_json, cli, tmp_path):
     data = robot_data("paper_planar3")
     data["modules"].append({"type": "paper_joint_3", "id": "j4"})
     out = tmp_path / "b.json"
+    # (four of the paper's modules load j1's sensor past its 200 N m full scale: no
+    # certificate, exit 3, and the same bounds in the report)
     assert cli(["bounds", str(write_yaml(tmp_path / "plus.yaml", data)), "--duration", "2",
-                "--json", str(out)]).code == 0
+                "--json", str(out)]).code == 3
     derived = json.loads(out.read_text(encoding="utf-8"))["joints"]
     # (the same horizon: the fixture's report runs 2 s)
     assert [j["predicted_bound"][1] for j in add["joints"]] == [j["predicted_bound"]
