@@ -452,20 +452,33 @@ def write_atomic_bytes(path: Path | str, data: bytes) -> None:
 @contextlib.contextmanager
 def _signals_held():
     """Hold SIGINT and SIGTERM while the outputs are renamed into place, so that an interrupt
-    leaves all of them old or all new; it is delivered once the renames are done."""
+    leaves all of them old or all new; it is delivered once the renames are done. (Masking the
+    signals would not do: any other thread of the process may take them.)"""
     import signal  # noqa: PLC0415
     import threading  # noqa: PLC0415
 
-    held = {signal.SIGINT, signal.SIGTERM}
-    if not hasattr(signal, "pthread_sigmask") or threading.current_thread() is not \
-            threading.main_thread():
+    if threading.current_thread() is not threading.main_thread():
         yield
         return
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    pending = []
+
+    def hold(signum, _frame):
+        pending.append(signum)
+
+    old = {sig: signal.signal(sig, hold) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
+        if signal.SIGTERM in pending:
+            os.kill(os.getpid(), signal.SIGTERM)  # as it would have acted
+        if signal.SIGINT in pending:
+            handler = old[signal.SIGINT]
+            if callable(handler):
+                handler(signal.SIGINT, None)
+            elif handler == signal.SIG_DFL:
+                raise KeyboardInterrupt
 
 
 def _write_stdout(s) -> None:

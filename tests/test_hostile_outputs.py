@@ -184,13 +184,22 @@ def test_an_interrupt_during_the_renames_waits_until_they_are_done():
     """A Ctrl-C that lands while the outputs are renamed into place is delivered after the last
     rename: the outputs are all old or all new, never a mix."""
     import signal
+    import threading
+    import time
 
     from mrr_toolkit.files import _signals_held
 
+    busy = threading.Event()  # another thread of the process, as a progress bar's would be
+    other = threading.Thread(target=busy.wait, args=(5.0,), daemon=True)
+    other.start()
     done = []
-    with pytest.raises(KeyboardInterrupt):
-        with _signals_held():
-            os.kill(os.getpid(), signal.SIGINT)
-            done.append("first rename")
-            done.append("second rename")
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            with _signals_held():
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(0.05)
+                done.append("first rename")
+                done.append("second rename")
+    finally:
+        busy.set()
     assert done == ["first rename", "second rename"]
