@@ -355,8 +355,8 @@ def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
             gains = gains_at_lambda(chs, M, lam_c, rate)
         elif problem is not None and uncertified is None:
             # The channels' weights only shape the robust gains here (the envelope certifies
-            # what runs): the same as at the ceiling of :func:`_ceiling_design`, so that the smallest
-            # target it quotes is one this design meets.
+            # what runs): the same as at the ceiling of :func:`_ceiling_design`, so that the
+            # smallest target it quotes is one this design meets.
             lam_c = lambda_ceiling(rate)
             chs, _ = channels_for(ref.qd_max + 2 * lam_c * abs(e0) + abs(ed0))
             gains, closed = _design_on_envelope(problem, robot, i, chs, pairs, triples, M, rate,
