@@ -573,9 +573,11 @@ class EnvelopeProblem:
         return self._kernel_cache[key]
 
     def disturbance(self, i: int, loop: JointLoop, A: dict) -> tuple:
-        """(W (K,), P (K,), Ybar (4, K), terms, F (K,)) of joint i under the assumed envelopes
-        ``A`` (``A["e"], A["ed"], A["edd"], A["r"]``: (n, K) each) [rad/s^2]; F is the
-        friction mismatch's share of W."""
+        """(W (K,), P (K,), Ybar (4, K), terms, F (K,), smooth, hat_extra) of joint i under the
+        assumed envelopes ``A`` (``A["e"], A["ed"], A["edd"], A["r"]``...: (n, K) each)
+        [rad/s^2]; F is the friction mismatch's share of W; smooth = (W_s, D0, D1, F_s): the
+        smooth share of W, its increments (:meth:`_increments`) and its friction part;
+        hat_extra [N m]: the adaptive sign channels' share counted with the model's friction."""
         T, K = self.T, self.K
         sheet = self.robot.modules[i]
         Aed, Aedd, Ar = A["ed"][i], A["edd"][i], A["r"][i]
