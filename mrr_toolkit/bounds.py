@@ -285,6 +285,44 @@ def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
             the robot runs with (default: the datasheet's, ripple of the reading).
         payload_change: ``(time [s], pinocchio.Inertia)`` added to the last link, as simulated.
     """
+    args = (robot, reference, preset, target_error, rate, initial_error, p1, sensors, duration,
+            substeps, variant, sensor_models, payload_change)
+    try:
+        return _derive(*args, _uncertified=_uncertified)
+    except InfeasibleError as exc:
+        marked = getattr(exc, "joint_only", None)
+        if marked is None or exc.smallest is None:
+            raise
+        # The joint's smallest target, designed from its own bound, may still not be enough for
+        # a joint above it: raise the target until every joint is met, and quote that.
+        why, uncertified = marked
+        target = exc.smallest
+        for _ in range(WHOLE_ROBOT_ROUNDS):
+            target = _round_up(target)
+            try:
+                _derive(robot, reference, preset, target, *args[4:], _uncertified=uncertified)
+                break
+            except InfeasibleError as again:
+                more = getattr(again, "joint_only", None)
+                if more is None or again.smallest is None:
+                    raise exc from None
+                target = max(target * (1.0 + 1e-9), again.smallest)
+        else:
+            raise exc from None
+        hint = (f"; the smallest target every joint reaches at {rate:g} Hz is {target:.2g} rad"
+                + (" (with no certificate)" if uncertified is not None else "")
+                + ": ask for that or more, raise the control rate, or use modules with better "
+                "sensors or lower friction")
+        raise InfeasibleError(exc.joint, exc.term, why + hint, smallest=target) from None
+
+
+#: Rounds of :func:`derive_bounds`' search for a target every joint meets.
+WHOLE_ROBOT_ROUNDS = 8
+
+
+def _derive(robot, reference, preset, target_error, rate, initial_error, p1, sensors, duration,
+            substeps, variant, sensor_models, payload_change, _uncertified=None) -> BoundsReport:
+    """:func:`derive_bounds` without its whole-robot quote."""
     if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0):
         raise ConfigError(None, "rate", rate, "the control rate must be > 0 Hz")
     if preset not in ("paper", "auto", "auto-ceiling"):
@@ -402,7 +440,9 @@ def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
                         f"better sensor or lower friction" if best is not None else
                         "; no target up to 1 rad is reachable: the module cannot be controlled "
                         "at this rate")
-                raise InfeasibleError(names[i], why[0], why[1] + hint, smallest=best)
+                exc = InfeasibleError(names[i], why[0], why[1] + hint, smallest=best)
+                exc.joint_only = (why[1], uncertified)  # for derive_bounds' whole-robot quote
+                raise exc
         lam = gains.lam
         # Ultimate bound (the epsilons alone, not the weights, enter c).
         chs0, _ = channels_for(ref.qd_max)

@@ -127,3 +127,16 @@ def test_a_built_urdf_carries_the_friction_spatial_frequency(tmp_path, capsys):
     assert text.count("spatial_frequency&quot;:500.0") == 3
     bad.write_text(text.replace("spatial_frequency&quot;:500.0", "spatial_frequency&quot;:-5.0"))
     _one_line_error(run_script(["bounds", str(bad)]), "spatial_frequency", ">= 0")
+
+
+def test_the_smallest_target_quoted_without_a_certificate_is_one_every_joint_meets(tmp_path):
+    """spatial_arm6 has no certificate at 1 kHz: its joints are designed from their own
+    continuous-time bounds, and the target the refusal quotes is met by every joint at once
+    (it was each joint's alone: five rounds of asking before one was accepted)."""
+    import re
+
+    first = run_script(["bounds", "spatial_arm6", "--duration", "1", "--target-error", "1e-9"])
+    _one_line_error(first, "the smallest target every joint reaches")
+    quoted = re.search(r"every joint reaches at 1000 Hz is ([0-9.e-]+) rad", first.err).group(1)
+    again = run_script(["bounds", "spatial_arm6", "--duration", "1", "--target-error", quoted])
+    assert again.code == 3, again.err  # designed, and said to have no certificate
