@@ -34,6 +34,7 @@ import copy
 import csv
 import io
 import json
+import math
 import os
 import sys
 import time
@@ -184,12 +185,15 @@ def plot_errors(runs: dict, labels: list, path: Path, payload_time: float) -> No
                     label=f"{lab}: max|e| = {rec['max_abs_error'][j] * URAD:.3f} µrad")
         ax.axvline(payload_time, color="0.5", lw=0.6, ls=":")
         ax.set_ylabel(f"{nm} error e [µrad]")
-        lo, hi = min(bounds) * URAD, max(bounds) * URAD
+        finite = [b for b in bounds if math.isfinite(b)]
+        lo, hi = min(finite, default=math.inf) * URAD, max(finite, default=math.inf) * URAD
+        none = "; no certificate where a sensor is past its range" if len(finite) < len(
+            bounds) else ""
         ax.set_title(f"joint {i + 1} ({nm}): certified bound "
-                     + (f"±{lo:.1f} µrad in every configuration" if np.isclose(lo, hi) else
-                        f"±{lo:.1f} to ±{hi:.1f} µrad over the configurations (its envelope "
-                        "moves with what is above it; its controller does not)"),
-                     fontsize=9, loc="left")
+                     + (f"±{lo:.1f} µrad in every certified configuration" if np.isclose(lo, hi)
+                        else f"±{lo:.1f} to ±{hi:.1f} µrad over the configurations (its "
+                        "envelope moves with what is above it; its controller does not)")
+                     + none, fontsize=9, loc="left")
         ax.grid(alpha=0.3)
         _legend_right(ax)
     fig.suptitle("Reconfiguration with unchanged module controllers (paper's controller, eq. "
@@ -267,14 +271,19 @@ def markdown(runs: dict, duration: float, payload_time: float) -> str:
     head = (["configuration", "controller"] + [f"max\\|e\\| {nm}" for nm in names]
             + [f"change {nm}" for nm in names[:3]] + ["same controllers", "max tau_s j1 [N m]",
                                                         "verification"])
-    bounds = max((r["predicted_bound"] for r in runs.values()), key=len)
+    # per joint, its largest certified bound over the configurations (one that has no
+    # certificate, a sensor past its range, is said so in its row)
+    bounds = [max((float(r["predicted_bound"][r["names"].index(nm)]) for r in runs.values()
+                   if nm in r["names"]
+                   and math.isfinite(r["predicted_bound"][r["names"].index(nm)])),
+                  default=math.inf) for nm in names]
     lines = [f"{duration:g} s at 1 kHz, q_d = 1 - cos(πt/3) on every joint; payload: "
              f"{PAYLOAD['mass']:g} kg at {PAYLOAD['com']} m in the last link frame from t = "
              f"{payload_time:g} s. Errors in µrad (1e-6 rad); `change` = "
              "max\\|e - e(3 modules)\\| of the same controller variant; `same controllers` = "
              "every module controller's parameters identical to the 3-module robot's; torque "
              f"sensors have a 200 N m full scale ({BIG_SENSOR:g} N m in the diagnostic rows that "
-             "say so). Predicted bounds (µrad): "
+             "say so). Largest certified bounds (µrad): "
              + ", ".join(f"{nm} {b * URAD:.2f}" for nm, b in zip(names, bounds)) + ".",
              "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for rec in runs.values():
@@ -296,7 +305,9 @@ def markdown(runs: dict, duration: float, payload_time: float) -> str:
 
 
 def _l(a) -> list:
-    return [float(f"{v:.5g}") for v in np.asarray(a, float).ravel()]
+    """Rounded, with a value that is not finite (no certificate) as null: valid JSON."""
+    return [float(f"{v:.5g}") if math.isfinite(v) else None
+            for v in np.asarray(a, float).ravel()]
 
 
 def main(argv=None) -> dict:
