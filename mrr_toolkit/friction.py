@@ -232,8 +232,7 @@ def window_bounds(spec: FrictionSpec, v_lo, v_hi, dv, n_split: int = 24,
     peak = _peak(m_hi, m_lo, a, b, L, n_split)
     hat_slope = vb * abs(nom.b) + _stribeck_slope(nom.f_s, nom.f_tau)
     F = peak + hat_slope * dv + vb * spec.rho_f
-    P = np.where(crosses, nom.f_c + nom.f_s + vb * abs(nom.b) * b + hi.f_c + hi.f_s
-                 + vb * hi.b * b, 0.0)
+    P = np.where(crosses, sign_pulse(spec) + vb * (abs(nom.b) + hi.b) * b, 0.0)
     # |Y_n| over the window: |qd|, 1, exp(-hat f_tau qd^2), hat f_s qd^2 exp(-hat f_tau qd^2).
     y4_at = (lambda u: nom.f_s * u * u * np.exp(-nom.f_tau * u * u))
     y4 = np.maximum(y4_at(a), y4_at(b))
