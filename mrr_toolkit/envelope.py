@@ -55,6 +55,9 @@ datasheet (friction varies with position no faster than its ``spatial_frequency`
   static limit (:meth:`EnvelopeProblem.pulse_counts`): 2 plus the longest run of samples that
   pass that test. Otherwise the pulse counts in every sample of the window. Counted pulses
   are placed at the window's worst samples (:func:`_worst_pulses`);
+  The premise's acceleration test is one-sided and sign-aware in the window's own pulses
+  (they oppose the drive's sign, so the loop's later response to them is its kernel's positive
+  part, :func:`_adverse_kernel`);
 * the robust and the adaptive terms as bounded inputs (their help is not credited): |u| <= sum
   rho w min(1, w |r|bound / eps), |v| <= sum w min(projection bound, k T sum |w| |r|bound);
   except u_u = -rho_f sat(r / eps), whose weight is 1: within its boundary layer it is exactly
@@ -71,8 +74,8 @@ datasheet (friction varies with position no faster than its ``spatial_frequency`
 * the reference's own change within the sample.
 
 **The fixed point.** W needs the envelopes (velocity windows, the lower joints' accelerations,
-the robust terms' |r|, and for the pulse counts e_ddot less its own sample's friction
-mismatch): passes start from zero assumptions and each assumes the previous pass's envelopes
+the robust terms' |r|, and for the pulse counts the one-sided bound on e_ddot less its own
+sample's friction mismatch, against the drive's sign in each reversal window): passes start from zero assumptions and each assumes the previous pass's envelopes
 times (1 + ``MARGIN``). The certificate holds once a pass's envelopes lie within its
 assumptions at every sample, for every joint at once: then no trajectory can leave them (at a
 first exit time the disturbance bounds still held up to that time, and they give a value
@@ -155,9 +158,10 @@ class JointEnvelope:
         de_ddot: (K,) on the change of e_ddot from the last plant step of the sample before to
             any plant step of this one [rad/s^2] (what the other joints' sensors read late).
         terms: per disturbance term, its largest value [rad/s^2] (what dominates W).
-        e_ddot_nf: (K,) bound on |e_ddot| less the friction mismatch of the same sample
-            [rad/s^2] (what decides where the joint can stick); pulse_counts: per reversal
-            window, the samples that can hold a stiction pulse.
+        e_ddot_adverse: (K,) in reversal windows, bound on -s1 (e_ddot less the friction
+            mismatch of the same sample) [rad/s^2], s1 the sign of qdd_d there (what decides
+            where the joint can stick); 0 elsewhere. pulse_counts: per reversal window, the
+            samples that can hold a stiction pulse.
     """
 
     name: str
@@ -168,7 +172,7 @@ class JointEnvelope:
     r: np.ndarray
     de_ddot: np.ndarray
     terms: dict
-    e_ddot_nf: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    e_ddot_adverse: np.ndarray = field(default_factory=lambda: np.zeros(0))
     pulse_counts: tuple = ()
 
     @property
@@ -306,6 +310,23 @@ def _segment_kernels(lam, beta, alpha, S, a, frac, L, T, with_init=True, kappa=0
     return [cut(d) for d in dist], init, smooth
 
 
+def _adverse_kernel(lam, beta, alpha, S, a, frac, L, T, kappa=0.0) -> np.ndarray:
+    """(L, S): per lag (samples) and output substep, the sum over the input substeps of the
+    *positive part* of e_ddot's signed response to a unit acceleration disturbance held for
+    one substep, lag 0 left out. A disturbance y with -s y in [0, P] in every substep moves
+    -s e_ddot at a later sample by at most this kernel's convolution with P (the sign-aware
+    bound of :meth:`EnvelopeProblem.pulse_counts`); within its own sample y moves e_ddot only
+    directly (the command is held), so lag 0 is that direct share alone."""
+    zero = np.zeros(a + 2)
+    pos = np.zeros((L, S))
+    buf = _buffers(L, S)
+    for m_in in range(S):
+        _respond(lam, beta, alpha, S, a, frac, L, T, 0.0, 0.0, zero, m_in, *buf, kappa)
+        pos += np.maximum(buf[2], 0.0)
+    pos[0] = 0.0
+    return pos
+
+
 def _segments(mu: np.ndarray, M: float, tol: float, min_len: int) -> list:
     """Cut the K samples into runs where mu [kg m^2] varies by at most ``tol`` (M + mu),
     none shorter than ``min_len`` (but the last)."""
@@ -369,6 +390,16 @@ def _worst_pulses(P: np.ndarray, heads: np.ndarray, tails: np.ndarray, n_p: int,
 
 #: Largest K * kernel length [-] convolved directly rather than by FFT (measured break-even).
 _DIRECT_MAX = 400_000
+
+
+def _pulse_response(P: np.ndarray, G: np.ndarray) -> np.ndarray:
+    """(Lw, C): y[t, c] = sum_{j <= t} G[t - j, c] P[j] over a window's own samples, G (>= Lw,
+    C) [lags] a kernel (its lag-0 row included as it is)."""
+    Lw = P.size
+    out = np.empty((Lw, G.shape[1]))
+    for c in range(G.shape[1]):
+        out[:, c] = np.convolve(P, G[:Lw, c])[:Lw]
+    return out
 
 
 def _causal(W, g):
@@ -570,6 +601,20 @@ class EnvelopeProblem:
                          np.zeros(a + 2), -1, *buf, kappa)
                 init = [np.abs(x)[None] for x in buf]
             self._kernel_cache[key] = (dist, init, smooth)
+        return self._kernel_cache[key]
+
+    def adverse_kernel(self, i: int, loop: JointLoop, seg: int) -> np.ndarray:
+        """:func:`_adverse_kernel` of joint i's segment ``seg``, over the lags a reversal
+        window can span (at most ``MAX_PULSE_WINDOW``)."""
+        k0, k1 = self.segments[i][seg]
+        beta, alpha, _ = self._loop_constants(i, loop, k0)
+        kappa = self._kappa(i, loop, k0)
+        a, frac = self._delay(i)
+        key = ("adverse", i, seg, loop.lam, kappa, self.variant)
+        if key not in self._kernel_cache:
+            self._kernel_cache[key] = _adverse_kernel(
+                loop.lam, beta, alpha, self.substeps, a, frac,
+                min(k1 - k0, MAX_PULSE_WINDOW + 1), self.T, kappa)
         return self._kernel_cache[key]
 
     def disturbance(self, i: int, loop: JointLoop, A: dict) -> tuple:
@@ -788,8 +833,15 @@ class EnvelopeProblem:
         A pulse acts in sample k only if the velocity has a zero in it (module docstring).
         With ``s1`` the sign of qdd_d over the window and G the drive (everything but the
         joint's own friction), G / (M + mu0) = qdd_d + (e_ddot less the friction mismatch),
-        so ``Gamma = |qdd_d|min - edd_nf > F`` gives sign(G) = s1 with room for the smooth
-        mismatch. Then a joint moving with s1 and its controller's friction of sign s1
+        so ``Gamma = |qdd_d|min - edd_adv > F`` gives s1 G > (M + mu0) F: sign(G) = s1 with
+        room for the smooth mismatch. Only a one-sided bound is needed, ``edd_adv`` >= -s1
+        (e_ddot less the friction mismatch), and it is sign-aware in the window's own pulses:
+        while the premises hold, every pulse y of the window opposes s1 (-s1 y in [0, P]: the
+        model's old sign against the new or the static friction holding a drive of sign s1),
+        so later samples feel them through the positive part of e_ddot's kernel alone
+        (:func:`_adverse_kernel`), which is nearly 0 over a window (the loop first pushes
+        back); every other input counts by its size. The first-exit argument of the fixed
+        point covers the circularity: ``edd_adv`` is an assumed envelope like the others. Then a joint moving with s1 and its controller's friction of sign s1
         accelerates away from zero; one at rest at t_k (hat f = 0) breaks away only towards
         s1; and one that reaches zero while hat f has the old sign s0 breaks back towards s0
         only if |hat f| + rho_f > f_c + f_s + (M + mu0) Gamma, which the datasheet excludes
@@ -811,7 +863,7 @@ class EnvelopeProblem:
         if hat_extra is not None:  # the adaptive share counted with the friction mismatch
             hat_f_max = hat_f_max + hat_extra
         static_min, static_max = lo.f_c + lo.f_s, hi.f_c + hi.f_s
-        gamma = self.qdd_min[:, i] - A["edd_nf"][i]
+        gamma = self.qdd_min[:, i] - A["edd_adv"][i]
         edd_read = _window_max(Aedd, self.back[i], 0)
         H = (static_max + spec.rho_f) / Mt + alpha * edd_read + (W - Fn)
         X = np.abs(self.qdd_k[:, i] + (2.0 * beta * lam + kappa) * self.qd_k[:, i])
@@ -840,6 +892,7 @@ class EnvelopeProblem:
         K, S = self.K, self.substeps
         windows = _runs(P > 0)
         counts = self.pulse_counts(i, loop, A, windows, W, P, Fn, hat_extra)
+        in_window = P > 0
         every = np.zeros(K, bool)  # windows whose every sample holds a pulse: P joins W
         for (a, b), n_p in zip(windows, counts):
             every[a:b] = n_p >= b - a
@@ -849,6 +902,7 @@ class EnvelopeProblem:
         E, Ed, Ea, R = np.empty((K, S)), np.empty((K, S + 1)), np.empty((K, S)), np.empty(K)
         Dd = np.empty((K, S))
         Enf = np.empty((K, S))  # e_ddot less the friction mismatch of its own sample
+        Eadv = np.empty((K, S))  # in reversal windows: -s1 times that, one-sided
         e0 = abs(self.initial_error[i][0])
         a_delay, _ = self._delay(i)
         for seg, (k0, k1) in enumerate(self.segments[i]):
@@ -907,37 +961,57 @@ class EnvelopeProblem:
                 for _, _, rough, c, rate in (bound(2, m) for m in range(S))])
             Enf[k0:k1] = np.maximum(hom[2] + np.minimum(outs[2][1] - direct[k0:k1, None],
                                                         enf_split), 0.0)
+            Eadv[k0:k1] = np.where(in_window[k0:k1, None], Enf[k0:k1], 0.0)
             heads = tails = None
+            pos = None
             for (a, b), n_p in zip(windows, counts):  # n_p pulses, at the worst samples
                 lo, hi = max(a, k0), min(b, k1)
-                if lo >= hi or n_p >= b - a:
+                if lo >= hi:
                     continue
                 if heads is None:
                     heads = [_stack_heads(dist[q]) if q != 3 else dist[3][0][:, None]
                              for q in range(5)]
                     tails = [np.array([g[1] for g in dist[q]]) if q != 3
                              else np.array([dist[3][1]]) for q in range(5)]
-                span = k1 - lo
-                for q, x in enumerate((E, Ed, Ea, R, Dd)):
-                    add = _worst_pulses(P[lo:hi], heads[q], tails[q], n_p, span)
-                    if q == 3:
-                        x[lo:k1] += add[:, 0]
-                    else:
-                        x[lo:k1] += add
-                    if q == 2:
-                        Enf[lo:k1] += _worst_pulses(P[lo:hi], heads[q], tails[q], n_p, span,
-                                                    min_lag=1)
+                if n_p < b - a:
+                    span = k1 - lo
+                    for q, x in enumerate((E, Ed, Ea, R, Dd)):
+                        add = _worst_pulses(P[lo:hi], heads[q], tails[q], n_p, span)
+                        if q == 3:
+                            x[lo:k1] += add[:, 0]
+                        else:
+                            x[lo:k1] += add
+                    own = _worst_pulses(P[lo:hi], heads[2], tails[2], n_p, span, min_lag=1)
+                    Enf[lo:k1] += own
+                    own = own[:hi - lo]
+                elif b - a <= MAX_PULSE_WINDOW:  # the window's pulses are in W: their share
+                    G = np.zeros((hi - lo, S))  # e_ddot's kernels as W met them, lag >= 1
+                    for m, (head, _) in enumerate(dist[2]):
+                        n_h = min(head.size, hi - lo)
+                        G[1:n_h, m] = head[1:n_h]
+                    own = _pulse_response(P[lo:hi], G)
+                else:
+                    continue
+                if b - a > MAX_PULSE_WINDOW:
+                    continue
+                # The sign-aware bound (pulse_counts): this window's own pulses oppose s1, so
+                # they move -s1 e_ddot by at most the positive part of the kernel; every other
+                # input by its size, as in Enf.
+                if pos is None:
+                    pos = self.adverse_kernel(i, loop, seg)
+                Eadv[lo:hi] = (np.maximum(Enf[lo:hi] - own, 0.0)
+                               + _pulse_response(P[lo:hi], pos[:hi - lo]))
         e_plant = np.r_[e0, E.ravel()]
         e_start = np.r_[e0, E[:-1, -1]]
         name = self.robot.joint_names[i]
         return JointEnvelope(name, e_plant, np.maximum(E.max(axis=1), e_start),
                              Ed.max(axis=1), Ea.max(axis=1), R, Dd.max(axis=1), terms,
-                             Enf.max(axis=1), tuple(counts))
+                             Eadv.max(axis=1), tuple(counts))
 
     # ------------------------------------------------------------------ fixed points
     def zero_assumptions(self) -> dict:
         return {key: np.zeros((self.n, self.K))
-                for key in ("e", "ed", "edd", "r", "dedd", "edd_nf")}
+                for key in ("e", "ed", "edd", "r", "dedd", "edd_adv")}
 
     @staticmethod
     def _within(env: JointEnvelope, A: dict, i: int) -> bool:
@@ -946,7 +1020,7 @@ class EnvelopeProblem:
     @staticmethod
     def _fields(env: JointEnvelope):
         return (("e", env.e), ("ed", env.e_dot), ("edd", env.e_ddot), ("r", env.r),
-                ("dedd", env.de_ddot), ("edd_nf", env.e_ddot_nf))
+                ("dedd", env.de_ddot), ("edd_adv", env.e_ddot_adverse))
 
     @staticmethod
     def _assume(env: JointEnvelope, A: dict, i: int) -> None:
