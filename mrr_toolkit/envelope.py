@@ -74,9 +74,10 @@ datasheet (friction varies with position no faster than its ``spatial_frequency`
 * the reference's own change within the sample.
 
 **The fixed point.** W needs the envelopes (velocity windows, the lower joints' accelerations,
-the robust terms' |r|, and for the pulse counts the one-sided bound on e_ddot less its own
-sample's friction mismatch, against the drive's sign in each reversal window): passes start from zero assumptions and each assumes the previous pass's envelopes
-times (1 + ``MARGIN``). The certificate holds once a pass's envelopes lie within its
+the robust terms' |r|, and for the pulse counts one-sided bounds, against the drive's sign in
+each reversal window, on e_ddot less its own sample's friction mismatch and on e): passes
+start from zero assumptions and each assumes the previous pass's envelopes times (1 +
+``MARGIN``). The certificate holds once a pass's envelopes lie within its
 assumptions at every sample, for every joint at once: then no trajectory can leave them (at a
 first exit time the disturbance bounds still held up to that time, and they give a value
 strictly inside). If no pass does, there is no certificate.
@@ -161,7 +162,9 @@ class JointEnvelope:
         e_ddot_adverse: (K,) in reversal windows, bound on -s1 (e_ddot less the friction
             mismatch of the same sample) [rad/s^2], s1 the sign of qdd_d there (what decides
             where the joint can stick); 0 elsewhere. pulse_counts: per reversal window, the
-            samples that can hold a stiction pulse.
+            samples that can hold a stiction pulse. e_adverse: (K,) in reversal windows, bound
+            on s1 e over the sample [rad] (how far the loop's own feedback can hold a joint at
+            rest against the drive); 0 elsewhere.
     """
 
     name: str
@@ -174,6 +177,7 @@ class JointEnvelope:
     terms: dict
     e_ddot_adverse: np.ndarray = field(default_factory=lambda: np.zeros(0))
     pulse_counts: tuple = ()
+    e_adverse: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @property
     def max_error(self) -> float:
@@ -317,14 +321,23 @@ def _adverse_kernel(lam, beta, alpha, S, a, frac, L, T, kappa=0.0) -> np.ndarray
     -s e_ddot at a later sample by at most this kernel's convolution with P (the sign-aware
     bound of :meth:`EnvelopeProblem.pulse_counts`); within its own sample y moves e_ddot only
     directly (the command is held), so lag 0 is that direct share alone."""
+    return _signed_parts(lam, beta, alpha, S, a, frac, L, T, kappa)[0]
+
+
+def _signed_parts(lam, beta, alpha, S, a, frac, L, T, kappa=0.0) -> tuple:
+    """(pos_edd, neg_e), each (L, S) per lag and output substep, summed over the input
+    substeps: the positive part of e_ddot's signed response to a unit acceleration disturbance
+    held for one substep (lag 0 left out, :func:`_adverse_kernel`), and the negative part of
+    e's (a disturbance y with -s y >= 0 can raise s e only through it)."""
     zero = np.zeros(a + 2)
-    pos = np.zeros((L, S))
+    pos, neg = np.zeros((L, S)), np.zeros((L, S))
     buf = _buffers(L, S)
     for m_in in range(S):
         _respond(lam, beta, alpha, S, a, frac, L, T, 0.0, 0.0, zero, m_in, *buf, kappa)
         pos += np.maximum(buf[2], 0.0)
+        neg += np.maximum(-buf[0], 0.0)
     pos[0] = 0.0
-    return pos
+    return pos, neg
 
 
 def _segments(mu: np.ndarray, M: float, tol: float, min_len: int) -> list:
@@ -390,6 +403,16 @@ def _worst_pulses(P: np.ndarray, heads: np.ndarray, tails: np.ndarray, n_p: int,
 
 #: Largest K * kernel length [-] convolved directly rather than by FFT (measured break-even).
 _DIRECT_MAX = 400_000
+
+
+def _heads(kernels, n: int, first: int) -> np.ndarray:
+    """(n, C): the truncated kernels' heads side by side, zero past their cut and before lag
+    ``first`` (only what a convolution with them certainly met)."""
+    G = np.zeros((n, len(kernels)))
+    for m, (head, _) in enumerate(kernels):
+        n_h = min(head.size, n)
+        G[first:n_h, m] = head[first:n_h]
+    return G
 
 
 def _pulse_response(P: np.ndarray, G: np.ndarray) -> np.ndarray:
@@ -603,8 +626,8 @@ class EnvelopeProblem:
             self._kernel_cache[key] = (dist, init, smooth)
         return self._kernel_cache[key]
 
-    def adverse_kernel(self, i: int, loop: JointLoop, seg: int) -> np.ndarray:
-        """:func:`_adverse_kernel` of joint i's segment ``seg``, over the lags a reversal
+    def adverse_kernels(self, i: int, loop: JointLoop, seg: int) -> tuple:
+        """:func:`_signed_parts` of joint i's segment ``seg``, over the lags a reversal
         window can span (at most ``MAX_PULSE_WINDOW``)."""
         k0, k1 = self.segments[i][seg]
         beta, alpha, _ = self._loop_constants(i, loop, k0)
@@ -612,7 +635,7 @@ class EnvelopeProblem:
         a, frac = self._delay(i)
         key = ("adverse", i, seg, loop.lam, kappa, self.variant)
         if key not in self._kernel_cache:
-            self._kernel_cache[key] = _adverse_kernel(
+            self._kernel_cache[key] = _signed_parts(
                 loop.lam, beta, alpha, self.substeps, a, frac,
                 min(k1 - k0, MAX_PULSE_WINDOW + 1), self.T, kappa)
         return self._kernel_cache[key]
@@ -841,15 +864,20 @@ class EnvelopeProblem:
         so later samples feel them through the positive part of e_ddot's kernel alone
         (:func:`_adverse_kernel`), which is nearly 0 over a window (the loop first pushes
         back); every other input counts by its size. The first-exit argument of the fixed
-        point covers the circularity: ``edd_adv`` is an assumed envelope like the others. Then a joint moving with s1 and its controller's friction of sign s1
-        accelerates away from zero; one at rest at t_k (hat f = 0) breaks away only towards
+        point covers the circularity: ``edd_adv`` is an assumed envelope like the others.
+
+        Then a joint moving with s1 and its controller's friction of sign s1 accelerates away
+        from zero; one at rest at t_k (hat f = 0) breaks away only towards
         s1; and one that reaches zero while hat f has the old sign s0 breaks back towards s0
         only if |hat f| + rho_f > f_c + f_s + (M + mu0) Gamma, which the datasheet excludes
         here. So the zeros lie in a first sample k1 and the following samples that start at
         rest, and every sample k between them but the last starts *and* ends at rest. At rest
-        e_dot_k = -qd_d(t_k), so the held command is known but for e_k: the static limit
-        holds the joint only if |qdd_d + (2 beta lambda + kappa) qd_d(t_k)| <= (f_c + f_s +
-        rho_f) / (M + mu0) + alpha |e_ddot(t_r)| + W_other + (beta lambda^2 + kappa lambda) E_k.
+        e_dot_k = -qd_d(t_k), so the held command is known but for e_k: with X = qdd_d +
+        (2 beta lambda + kappa) qd_d(t_k) and c = beta lambda^2 + kappa lambda, the static
+        limit holds the joint only if s1 X <= (f_c + f_s + rho_f) / (M + mu0) + alpha
+        |e_ddot(t_r)| + W_other + c (s1 e_k)max and -s1 X <= the same with c |e_k|max. The
+        window's pulses only lower s1 e (through the negative part of e's kernel,
+        :func:`_signed_parts`), so (s1 e)max is sign-aware in them as ``edd_adv`` is.
         The count is 2 plus the longest run of samples that pass that test; a window where
         the premises fail counts every sample. A window where |e_ddot| < |qdd_d| throughout
         holds one pulse (the velocity is monotone)."""
@@ -866,8 +894,14 @@ class EnvelopeProblem:
         gamma = self.qdd_min[:, i] - A["edd_adv"][i]
         edd_read = _window_max(Aedd, self.back[i], 0)
         H = (static_max + spec.rho_f) / Mt + alpha * edd_read + (W - Fn)
-        X = np.abs(self.qdd_k[:, i] + (2.0 * beta * lam + kappa) * self.qd_k[:, i])
-        stick = X - self.jerk[i] * self.T <= H + (beta * lam * lam + kappa * lam) * A["e"][i]
+        X = self.qdd_k[:, i] + (2.0 * beta * lam + kappa) * self.qd_k[:, i]
+        c = beta * lam * lam + kappa * lam
+        jT = self.jerk[i] * self.T
+        s1 = np.sign(self.qdd_k[:, i])
+        # |held command| within the static limit, both ways: towards s1 against the one-sided
+        # bound on s1 e (the window's pulses cannot raise it), back against |e|
+        stick = ((s1 * X - jT <= H + c * A["e_adv"][i])
+                 & (-s1 * X - jT <= H + c * A["e"][i]))
         counts = []
         for a, b in windows:
             if b - a > MAX_PULSE_WINDOW:
@@ -903,6 +937,7 @@ class EnvelopeProblem:
         Dd = np.empty((K, S))
         Enf = np.empty((K, S))  # e_ddot less the friction mismatch of its own sample
         Eadv = np.empty((K, S))  # in reversal windows: -s1 times that, one-sided
+        Eadv_e = np.empty((K, S))  # and s1 e, one-sided (else |e|)
         e0 = abs(self.initial_error[i][0])
         a_delay, _ = self._delay(i)
         for seg, (k0, k1) in enumerate(self.segments[i]):
@@ -962,8 +997,10 @@ class EnvelopeProblem:
             Enf[k0:k1] = np.maximum(hom[2] + np.minimum(outs[2][1] - direct[k0:k1, None],
                                                         enf_split), 0.0)
             Eadv[k0:k1] = np.where(in_window[k0:k1, None], Enf[k0:k1], 0.0)
+            Eadv_e[k0:k1] = E[k0:k1]
             heads = tails = None
             pos = None
+            own_e = {}
             for (a, b), n_p in zip(windows, counts):  # n_p pulses, at the worst samples
                 lo, hi = max(a, k0), min(b, k1)
                 if lo >= hi:
@@ -981,15 +1018,14 @@ class EnvelopeProblem:
                             x[lo:k1] += add[:, 0]
                         else:
                             x[lo:k1] += add
+                        if q == 0:
+                            own_e[(a, b)] = add[:hi - lo]
                     own = _worst_pulses(P[lo:hi], heads[2], tails[2], n_p, span, min_lag=1)
                     Enf[lo:k1] += own
                     own = own[:hi - lo]
                 elif b - a <= MAX_PULSE_WINDOW:  # the window's pulses are in W: their share
-                    G = np.zeros((hi - lo, S))  # e_ddot's kernels as W met them, lag >= 1
-                    for m, (head, _) in enumerate(dist[2]):
-                        n_h = min(head.size, hi - lo)
-                        G[1:n_h, m] = head[1:n_h]
-                    own = _pulse_response(P[lo:hi], G)
+                    own = _pulse_response(P[lo:hi], _heads(dist[2], hi - lo, 1))
+                    own_e[(a, b)] = _pulse_response(P[lo:hi], _heads(dist[0], hi - lo, 0))
                 else:
                     continue
                 if b - a > MAX_PULSE_WINDOW:
@@ -998,20 +1034,28 @@ class EnvelopeProblem:
                 # they move -s1 e_ddot by at most the positive part of the kernel; every other
                 # input by its size, as in Enf.
                 if pos is None:
-                    pos = self.adverse_kernel(i, loop, seg)
+                    pos, neg = self.adverse_kernels(i, loop, seg)
                 Eadv[lo:hi] = (np.maximum(Enf[lo:hi] - own, 0.0)
                                + _pulse_response(P[lo:hi], pos[:hi - lo]))
+                # and s1 e, which decides whether the held command can stay within the static
+                # limit: the window's pulses lower it but through e's negative part
+                Eadv_e[lo:hi] = (np.maximum(E[lo:hi] - own_e[(a, b)], 0.0)
+                                 + _pulse_response(P[lo:hi], neg[:hi - lo]))
         e_plant = np.r_[e0, E.ravel()]
         e_start = np.r_[e0, E[:-1, -1]]
+        # s1 e over each sample, its start (the end of the sample before) included; no
+        # claim outside the windows
+        e_adv = np.maximum(Eadv_e.max(axis=1), np.r_[e0, Eadv_e[:-1, -1]])
+        e_adv = np.where(in_window, e_adv, 0.0)
         name = self.robot.joint_names[i]
         return JointEnvelope(name, e_plant, np.maximum(E.max(axis=1), e_start),
                              Ed.max(axis=1), Ea.max(axis=1), R, Dd.max(axis=1), terms,
-                             Eadv.max(axis=1), tuple(counts))
+                             Eadv.max(axis=1), tuple(counts), e_adv)
 
     # ------------------------------------------------------------------ fixed points
     def zero_assumptions(self) -> dict:
         return {key: np.zeros((self.n, self.K))
-                for key in ("e", "ed", "edd", "r", "dedd", "edd_adv")}
+                for key in ("e", "ed", "edd", "r", "dedd", "edd_adv", "e_adv")}
 
     @staticmethod
     def _within(env: JointEnvelope, A: dict, i: int) -> bool:
@@ -1020,7 +1064,8 @@ class EnvelopeProblem:
     @staticmethod
     def _fields(env: JointEnvelope):
         return (("e", env.e), ("ed", env.e_dot), ("edd", env.e_ddot), ("r", env.r),
-                ("dedd", env.de_ddot), ("edd_adv", env.e_ddot_adverse))
+                ("dedd", env.de_ddot), ("edd_adv", env.e_ddot_adverse),
+                ("e_adv", env.e_adverse))
 
     @staticmethod
     def _assume(env: JointEnvelope, A: dict, i: int) -> None:

@@ -12,20 +12,22 @@ import pytest
 
 import mrr_toolkit as mrr
 from mrr_toolkit import envelope as E
-from mrr_toolkit.envelope import _adverse_kernel, _buffers, _pulse_response, _respond
+from mrr_toolkit.envelope import (_adverse_kernel, _buffers, _pulse_response, _respond,
+                                  _signed_parts)
 from mrr_toolkit.verify import check_run, prepare
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "analysis"))
 
 
-def _signed(lam, beta, alpha, S, a, frac, L, T, kappa):
-    """Per input substep, e_ddot's signed response (L, S) to a unit impulse there."""
+def _signed(lam, beta, alpha, S, a, frac, L, T, kappa, q=2):
+    """Per input substep, output q's signed response (L, S) to a unit impulse there (q = 2:
+    e_ddot, q = 0: e)."""
     out = []
     for m_in in range(S):
         buf = _buffers(L, S)
         _respond(lam, beta, alpha, S, a, frac, L, T, 0.0, 0.0, np.zeros(a + 2), m_in, *buf,
                  kappa)
-        out.append(buf[2].copy())
+        out.append(buf[q].copy())
     return out
 
 
@@ -66,6 +68,34 @@ def test_pulses_of_one_sign_move_e_ddot_later_by_at_most_the_positive_part(param
     reach = sum(P[k] * h[m][k_out - k][m_out] for k in range(k_out) for m in range(S)
                 if h[m][k_out - k][m_out] > 0)
     assert reach == pytest.approx(bound[k_out, m_out], rel=1e-9, abs=1e-15)
+
+
+@pytest.mark.parametrize("params", [
+    (100.0, 0.99, 0.01, 2, 0, 0.0, 10.0),
+    (60.0, 0.6, 0.4, 3, 1, 0.5, 2.0),
+])
+def test_pulses_of_one_sign_raise_s_e_by_at_most_the_negative_part(params):
+    """The stick test's one-sided bound on s e: inputs with -s y in [0, P] move s e upwards
+    only through the negative part of e's kernel (here s = +1), at every output substep,
+    with the worst input reaching it."""
+    lam, beta, alpha, S, a, frac, kappa = params
+    T, Lw = 1e-3, 60
+    _, neg = _signed_parts(lam, beta, alpha, S, a, frac, Lw, T, kappa)
+    h = _signed(lam, beta, alpha, S, a, frac, Lw, T, kappa, q=0)
+    rng = np.random.default_rng(5)
+    P = rng.uniform(0.2, 2.0, Lw)
+    bound = _pulse_response(P, neg)
+    for _ in range(6):
+        y = -P[:, None] * rng.uniform(0.0, 1.0, (Lw, S))
+        resp = np.zeros((Lw, S))
+        for k in range(Lw):
+            for m in range(S):
+                resp[k:] += y[k, m] * h[m][:Lw - k]
+        assert np.all(resp <= bound * (1 + 1e-12) + 1e-18)
+    k_out, m_out = Lw - 1, 0
+    reach = sum(P[k] * -h[m][k_out - k][m_out] for k in range(k_out + 1) for m in range(S)
+                if h[m][k_out - k][m_out] < 0)
+    assert reach == pytest.approx(bound[k_out, m_out], rel=1e-9, abs=1e-18)
 
 
 def test_the_positive_part_is_small_over_a_window_and_far_below_the_l1_norm():
