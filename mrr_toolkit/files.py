@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .errors import OutputFileError
+from .interrupts import signals_held
 
 STDOUT = "-"
 _TMP_SUFFIX = ".mrr-tmp"
@@ -315,7 +316,7 @@ class Outputs:
         # Devices first (they cannot be staged): if one fails, no file has been replaced yet.
         order = sorted((s for s in self._slots if s.target is not None),
                        key=lambda s: not s.in_place)
-        with _signals_held():
+        with signals_held():
             self._replace(order)
         for s in self._slots:
             if s.target is None:
@@ -447,38 +448,6 @@ def write_atomic_bytes(path: Path | str, data: bytes) -> None:
         slot = out.file("output", str(path), "file")
         out.put(slot, data)
         out.commit()
-
-
-@contextlib.contextmanager
-def _signals_held():
-    """Hold SIGINT and SIGTERM while the outputs are renamed into place, so that an interrupt
-    leaves all of them old or all new; it is delivered once the renames are done. (Masking the
-    signals would not do: any other thread of the process may take them.)"""
-    import signal  # noqa: PLC0415
-    import threading  # noqa: PLC0415
-
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    pending = []
-
-    def hold(signum, _frame):
-        pending.append(signum)
-
-    old = {sig: signal.signal(sig, hold) for sig in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield
-    finally:
-        for sig, handler in old.items():
-            signal.signal(sig, handler)
-        if signal.SIGTERM in pending:
-            os.kill(os.getpid(), signal.SIGTERM)  # as it would have acted
-        if signal.SIGINT in pending:
-            handler = old[signal.SIGINT]
-            if callable(handler):
-                handler(signal.SIGINT, None)
-            elif handler == signal.SIG_DFL:
-                raise KeyboardInterrupt
 
 
 def _write_stdout(s) -> None:

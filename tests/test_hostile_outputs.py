@@ -4,6 +4,7 @@ inputs that were believed unchecked, URDF edits that went unnoticed."""
 from __future__ import annotations
 
 import hashlib
+import sys
 import os
 from pathlib import Path
 
@@ -187,7 +188,7 @@ def test_an_interrupt_during_the_renames_waits_until_they_are_done():
     import threading
     import time
 
-    from mrr_toolkit.files import _signals_held
+    from mrr_toolkit.interrupts import signals_held
 
     busy = threading.Event()  # another thread of the process, as a progress bar's would be
     other = threading.Thread(target=busy.wait, args=(5.0,), daemon=True)
@@ -195,7 +196,7 @@ def test_an_interrupt_during_the_renames_waits_until_they_are_done():
     done = []
     try:
         with pytest.raises(KeyboardInterrupt):
-            with _signals_held():
+            with signals_held():
                 os.kill(os.getpid(), signal.SIGINT)
                 time.sleep(0.05)
                 done.append("first rename")
@@ -203,3 +204,36 @@ def test_an_interrupt_during_the_renames_waits_until_they_are_done():
     finally:
         busy.set()
     assert done == ["first rename", "second rename"]
+
+
+def test_a_ctrl_c_during_the_viewers_imports_stops_the_viewer(tmp_path):
+    """trimesh (which pinocchio.visualize imports) wraps its optional imports in ``except
+    BaseException``: a Ctrl-C landing there became a stored exception and the viewer served on
+    for ever. The import is now held: the interrupt stops the command, exit 130. The Ctrl-C is
+    sent from inside that import, swallowed the way trimesh swallows it."""
+    import signal
+    import subprocess
+
+    script = tmp_path / "interrupt_in_import.py"
+    script.write_text(
+        "import builtins, os, signal, sys\n"
+        "signal.signal(signal.SIGINT, signal.default_int_handler)\n"
+        "real = builtins.__import__\n"
+        "def fake(name, *args, **kwargs):\n"
+        "    if name == 'pinocchio.visualize':\n"
+        "        try:\n"
+        "            os.kill(os.getpid(), signal.SIGINT)\n"
+        "        except BaseException:  # as trimesh's optional imports do\n"
+        "            pass\n"
+        "    return real(name, *args, **kwargs)\n"
+        "builtins.__import__ = fake\n"
+        "from mrr_config import main\n"
+        "sys.exit(main(['view', '--no-open', '--port', '0']))\n", encoding="utf-8")
+    try:
+        proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                              timeout=60)
+    except subprocess.TimeoutExpired:
+        pytest.fail("the Ctrl-C was swallowed: the viewer kept serving")
+    assert proc.returncode == 128 + signal.SIGINT, proc.stderr
+    assert proc.stderr.strip().splitlines() == ["mrr-config view: interrupted"]
+    assert "Traceback" not in proc.stderr

@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..interrupts import signals_held
 from .axes import DEFAULT_EXAGGERATION, ArrowStyle, AxisArrows, axis_arrows, check_q
 from .camera import frame_camera, style_scene
 from .server import is_own_viewer
@@ -65,7 +66,9 @@ def show_robot(vis, robot, q=None, exaggeration: float = DEFAULT_EXAGGERATION,
     and its arrows. On a viewer from :func:`open_viewer`, also sets the page's legend.
     """
     import pinocchio as pin  # noqa: PLC0415
-    from pinocchio.visualize import MeshcatVisualizer  # noqa: PLC0415
+
+    with signals_held():  # trimesh, which this imports, would swallow a Ctrl-C
+        from pinocchio.visualize import MeshcatVisualizer  # noqa: PLC0415
 
     q = np.zeros(robot.n) if q is None else check_q(robot, q)
     arrows = axis_arrows(robot, q, exaggeration)
