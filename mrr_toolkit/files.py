@@ -216,6 +216,9 @@ class Outputs:
                     if inner == Path(rel) and not stat.S_ISREG(m):
                         fail(f"{inner} in it is not a regular file, and the {what} writes "
                              "one there: move it away or give another folder")
+                    if inner == Path(rel) and not m & (stat.S_IWUSR | stat.S_IWGRP
+                                                       | stat.S_IWOTH):
+                        fail(f"{inner} in it is read-only: refusing to replace it")
         for t in targets:
             for source in self._inputs:
                 if _same(t, source):
@@ -231,6 +234,10 @@ class Outputs:
         slot = _Slot(option, given, real, folder, in_place, mode=mode,
                      owned=frozenset(owned))
         if not in_place:
+            if folder and st is not None and not _writable(real, st):
+                fail("the folder is not writable")
+            if not folder and st is not None and not _writable(real, st):
+                fail("is read-only: refusing to replace it")
             base = real.name
             clean_stale_temporaries(parent, base)
             try:
@@ -245,12 +252,6 @@ class Outputs:
             except OSError as exc:
                 self.discard()
                 fail(f"cannot write in folder {parent} ({_reason(exc)})")
-            if folder and st is not None and not os.access(real, os.W_OK):
-                self.discard()
-                fail("the folder is not writable")
-            if not folder and st is not None and not os.access(real, os.W_OK):
-                self.discard()
-                fail("is read-only: refusing to replace it")
         else:
             try:
                 with open(real, "ab"):
@@ -439,6 +440,13 @@ def _non_finite_as_null(value):
 def write_atomic(path: Path | str, text: str) -> None:
     """Write ``text`` (UTF-8) to one file by the rules of :class:`Outputs`."""
     write_atomic_bytes(path, text.encode("utf-8"))
+
+
+def _writable(path: Path, st: os.stat_result) -> bool:
+    """Whether an existing output may be replaced: writable by this process, and not marked
+    read-only by its mode (no write bit for anyone), which root's access check ignores."""
+    return os.access(path, os.W_OK) and bool(st.st_mode & (stat.S_IWUSR | stat.S_IWGRP
+                                                            | stat.S_IWOTH))
 
 
 def write_atomic_bytes(path: Path | str, data: bytes) -> None:

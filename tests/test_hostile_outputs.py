@@ -237,3 +237,28 @@ def test_a_ctrl_c_during_the_viewers_imports_stops_the_viewer(tmp_path):
     assert proc.returncode == 128 + signal.SIGINT, proc.stderr
     assert proc.stderr.strip().splitlines() == ["mrr-config view: interrupted"]
     assert "Traceback" not in proc.stderr
+
+
+@pytest.mark.parametrize("kind", ["file", "in folder"])
+def test_a_read_only_output_is_never_replaced(tmp_path, kind):
+    """A file marked read-only (no write bit) is refused in one line, exit 2, and kept, also
+    for root, whose access check would allow the write; in a report folder too."""
+    from conftest import run_script
+
+    if kind == "file":
+        target = tmp_path / "robot.urdf"
+        args = ["build", "paper_planar3", "-o", str(target)]
+    else:
+        (tmp_path / "rep").mkdir()
+        target = tmp_path / "rep" / "report.md"
+        args = ["report", "--duration", "0.2", "-o", str(tmp_path / "rep")]
+    target.write_text("the user's own\n", encoding="utf-8")
+    target.chmod(0o444)
+    try:
+        r = run_script(args)
+        assert r.code == 2, r.err
+        assert "read-only" in r.err and len(r.err.strip().splitlines()) == 1
+        assert target.read_text(encoding="utf-8") == "the user's own\n"
+        assert not [p for p in target.parent.iterdir() if p.name.startswith(".")]
+    finally:
+        target.chmod(0o644)
