@@ -39,8 +39,9 @@ def test_bounds_of_a_built_urdf_equal_those_of_its_config(tmp_path, capsys):
     urdf = tmp_path / "arm.urdf"
     assert main(["build", "paper_planar3", "-o", str(urdf)]) == 0
     a, b = tmp_path / "a.json", tmp_path / "b.json"
-    assert main(["bounds", "paper_planar3", "--target-error", "2e-4", "--json", str(a)]) == 0
-    assert main(["bounds", str(urdf), "--target-error", "2e-4", "--json", str(b)]) == 0
+    for source, out in (("paper_planar3", a), (str(urdf), b)):  # one reversal of the reference
+        assert main(["bounds", source, "--target-error", "2e-4", "--duration", "3.5",
+                     "--json", str(out)]) == 0
     capsys.readouterr()
     assert json.loads(a.read_text())["joints"] == json.loads(b.read_text())["joints"]
 
@@ -56,7 +57,8 @@ def _one_line_error(run, *needles):
 
 def test_unreachable_target_accuracy(tmp_path):
     out = tmp_path / "b.json"
-    run = run_script(["bounds", "spatial_arm6", "--target-error", "1e-7", "--json", str(out)])
+    run = run_script(["bounds", "spatial_arm6", "--target-error", "1e-7", "--duration", "1",
+                      "--json", str(out)])
     _one_line_error(run, "joint j1", "1e-07")
     assert not out.exists()
 
@@ -95,7 +97,7 @@ def test_bounds_follow_the_scenario_that_verify_runs(tmp_path, capsys):
     """spatial_arm6's scenario asks for auto gains with a 1 mrad target: both commands use it."""
     b, v = tmp_path / "b.json", tmp_path / "v.json"
     # no certificate covers the spatial arm at 1 kHz (exit 3); the gains are still designed
-    assert main(["bounds", "spatial_arm6", "--json", str(b)]) == 3
+    assert main(["bounds", "spatial_arm6", "--duration", "1", "--json", str(b)]) == 3
     # 0 verified or 3 not certified (what the run's certificate covers is not this test's topic)
     assert main(["verify", "spatial_arm6", "--duration", "1", "--json", str(v)]) in (0, 3)
     capsys.readouterr()

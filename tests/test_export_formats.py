@@ -113,7 +113,7 @@ def test_ros2_control_block_and_yaml_match_bounds_json():
     assert gears == [m.datasheet.gear_ratio for m in config.joint_modules]
 
     bounds = json.loads(json.dumps(
-        bounds_command("spatial_arm6", None, None, None, None, None).as_dict()))
+        bounds_command("spatial_arm6", None, None, None, None, None, duration=1.0).as_dict()))
     doc = yaml.safe_load(controllers_yaml(config, bounds))
     manager = doc["controller_manager"]["ros__parameters"]
     assert manager["update_rate"] == round(bounds["control_rate"])
