@@ -37,7 +37,8 @@ def explore_command(args) -> int:
     if not folder.parent.exists() and str(folder.parent) not in ("", "."):
         raise OutputFileError(folder, f"-o: folder {folder.parent} does not exist")
     with Outputs([args.spec, spec.catalog_path]) as outputs:
-        slot = outputs.folder("-o", args.output, "exploration", owned_files(spec.verify.best))
+        slot = outputs.folder("-o", args.output, "exploration",
+                              owned_files(spec.verify.best, folder))
         executor = open_executor(args.scheduler, args.workers)  # bad options: no folder made
         real = Path(os.path.realpath(folder))  # a symlink is written through to its target
         created = not real.exists()

@@ -134,3 +134,21 @@ def test_a_spec_name_that_no_robot_can_have_is_refused_when_read(tmp_path, name)
     out = tmp_path / "n"
     _one_line_refusal(run_script(["explore", str(spec), "-o", str(out)]), "name")
     assert not out.exists()
+
+
+def test_a_run_that_verifies_fewer_leaves_no_old_best_configs(tmp_path, spec):
+    """An earlier exploration verified three; this one (``best: 0``) verifies none: the old
+    ``configs/best<k>.yaml`` it wrote are removed, a user's file of a like name is kept."""
+    out = tmp_path / "run"
+    configs = out / "configs"
+    configs.mkdir(parents=True)
+    for k in (1, 2, 3):
+        (configs / f"best{k}.yaml").write_text(f"# c{k} of the exploration: [x]\nname: c{k}\n",
+                                               encoding="utf-8")
+    mine = configs / "best9.yaml"
+    mine.write_text("# my own arm\nname: mine\n", encoding="utf-8")
+    r = run_script(["explore", str(spec), "-o", str(out), "--workers", "1", "--fresh"],
+                   timeout=300)
+    assert r.code == 0, r.err
+    assert sorted(p.name for p in configs.iterdir()) == ["best9.yaml"]
+    assert mine.read_text(encoding="utf-8") == "# my own arm\nname: mine\n"

@@ -18,6 +18,8 @@ import base64
 import html
 import io
 
+from pathlib import Path
+
 import numpy as np
 
 from ..files import json_text
@@ -26,16 +28,37 @@ from .spec import spec_summary
 from .table import front_extras, write_table
 
 
-def owned_files(best: int) -> list[str]:
-    """The files of an exploration folder that a run replaces."""
-    return ["candidates.csv", "explore.json", "explore.html", "front.png",
-            *[f"configs/best{k + 1}.yaml" for k in range(best)]]
+#: The first line of every ``configs/best<k>.yaml`` an exploration writes.
+_CONFIG_MARK = "of the exploration:"
+
+
+def owned_files(best: int, folder: Path | None = None) -> list[str]:
+    """The files of an exploration folder that a run replaces (and removes if it does not make
+    them): its tables and page, ``configs/best1..best<best>.yaml``, and in ``folder`` every
+    ``configs/best<k>.yaml`` an earlier exploration wrote (its first line says so), so that a
+    run verifying fewer leaves none of the old ones behind. Other files are never touched."""
+    names = ["candidates.csv", "explore.json", "explore.html", "front.png",
+             *[f"configs/best{k + 1}.yaml" for k in range(best)]]
+    configs = folder / "configs" if folder is not None else None
+    if configs is not None and configs.is_dir():
+        for path in sorted(configs.glob("best*.yaml")):
+            rel = f"configs/{path.name}"
+            if rel in names or not path.stem[4:].isdigit() or not path.is_file():
+                continue
+            try:
+                with open(path, encoding="utf-8", errors="replace") as fh:
+                    first = fh.readline(200)
+            except OSError:
+                continue
+            if first.startswith("# ") and _CONFIG_MARK in first:
+                names.append(rel)
+    return names
 
 
 def _config_text(row: CandidateResult) -> str:
     import yaml  # noqa: PLC0415
 
-    return (f"# {row.id} of the exploration: {row.types}\n"
+    return (f"# {row.id} {_CONFIG_MARK} {row.types}\n"
             + yaml.safe_dump(yaml.safe_load(row.config), sort_keys=False))
 
 
