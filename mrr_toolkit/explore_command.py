@@ -18,6 +18,7 @@ def explore_command(args) -> int:
     """Run ``mrr-config explore`` for the CLI; returns the exit code (0: the best verified, 1:
     one of them failed its verification)."""
     from .executor import open_executor  # noqa: PLC0415
+    from .explore.journal import folder_lock  # noqa: PLC0415
     from .explore.page import output_files, owned_files  # noqa: PLC0415
     from .explore.run import explore  # noqa: PLC0415
     from .explore.spec import load_spec  # noqa: PLC0415
@@ -56,23 +57,26 @@ def explore_command(args) -> int:
                 print(f"mrr-config explore: {text}", file=sys.stderr)
 
         try:
-            result = explore(spec, folder, executor, fresh=args.fresh,
-                             progress=None if bar is None else bar.update_to, note=note)
+            with folder_lock(real):  # held until the outputs are in place
+                try:
+                    result = explore(spec, folder, executor, fresh=args.fresh,
+                                     progress=None if bar is None else bar.update_to,
+                                     note=note)
+                finally:
+                    if bar is not None:
+                        bar.close()
+                    executor.close()
+                files = output_files(result)
+                try:
+                    outputs.put(slot, files)
+                    outputs.commit()
+                finally:
+                    if files["candidates.csv"].exists():  # not moved into place: failed
+                        files["candidates.csv"].unlink()
         except BaseException:
             if created and real.is_dir() and not any(real.iterdir()):
                 real.rmdir()  # made for this run, and nothing came of it
             raise
-        finally:
-            if bar is not None:
-                bar.close()
-            executor.close()
-        files = output_files(result)
-        try:
-            outputs.put(slot, files)
-            outputs.commit()
-        finally:
-            if files["candidates.csv"].exists():  # not moved into place: a failed commit
-                files["candidates.csv"].unlink()
     if not quiet:
         sys.stdout.write(summary_text(result, folder))
     return 1 if any(c.verdict == "fail" for c in result.checked) else 0

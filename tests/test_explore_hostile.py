@@ -152,3 +152,21 @@ def test_a_run_that_verifies_fewer_leaves_no_old_best_configs(tmp_path, spec):
     assert r.code == 0, r.err
     assert sorted(p.name for p in configs.iterdir()) == ["best9.yaml"]
     assert mine.read_text(encoding="utf-8") == "# my own arm\nname: mine\n"
+
+
+def test_a_second_exploration_into_a_busy_folder_is_refused(tmp_path, spec):
+    """Two explorations into one folder would interleave their journal rows: while one holds
+    the folder, the other is refused in one line, exit 2, and the first's files are intact;
+    once it is done, the folder is free again (no lock file left)."""
+    from mrr_toolkit.explore.journal import LOCK, folder_lock
+
+    out = tmp_path / "run"
+    out.mkdir()
+    with folder_lock(out):  # as a running exploration holds it
+        r = run_script(["explore", str(spec), "-o", str(out), "--workers", "1"], timeout=300)
+        _one_line_refusal(r, "another exploration is writing into this folder")
+        assert not (out / "journal.csv").exists()
+    assert not (out / LOCK).exists()
+    r = run_script(["explore", str(spec), "-o", str(out), "--workers", "1"], timeout=300)
+    assert r.code == 0, r.err
+    assert (out / "journal.csv").exists() and not (out / LOCK).exists()

@@ -13,17 +13,20 @@ holds more than one row at a time, so a run of any size is read back in bounded 
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import os
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
-from ..errors import InputFileError
+from ..errors import InputFileError, OutputFileError
 from ..files import clean_stale_temporaries
 from .evaluate import CandidateResult, csv_cells
 
 NAME = "journal.csv"
+#: Held (an exclusive ``flock``) by the exploration writing into a folder, for its whole run.
+LOCK = ".explore.lock"
 _MAGIC = "# mrr-toolkit explore journal, spec digest "
 
 
@@ -78,6 +81,38 @@ def journal_rows(folder: Path, digest: str | None = None) -> Iterator[CandidateR
             yield CandidateResult.from_row(dict(zip(columns, cells)))
         except (ValueError, TypeError):
             continue
+
+
+@contextlib.contextmanager
+def folder_lock(folder: Path):
+    """Hold ``folder``'s exploration lock for the block: a second exploration into the same
+    folder (which would interleave its journal rows and outputs with this one's) is refused
+    with one line. The lock file is removed afterwards. Where ``fcntl`` is missing (not
+    POSIX) there is no lock."""
+    try:
+        import fcntl  # noqa: PLC0415
+    except ImportError:  # pragma: no cover - POSIX has it
+        yield
+        return
+    path = folder / LOCK
+    try:
+        fh = open(path, "a+", encoding="utf-8")  # noqa: SIM115 - held for the whole block
+    except OSError as exc:
+        raise OutputFileError(folder, f"-o: cannot lock the folder ({exc.strerror})") from None
+    try:
+        try:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            raise OutputFileError(folder, "-o: another exploration is writing into this "
+                                          "folder: wait for it to end, or give another "
+                                          "folder") from None
+        try:
+            yield
+        finally:
+            with contextlib.suppress(OSError):
+                path.unlink()
+    finally:
+        fh.close()
 
 
 class Journal:
