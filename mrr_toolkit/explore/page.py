@@ -17,7 +17,6 @@ from __future__ import annotations
 import base64
 import html
 import io
-
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +25,6 @@ from ..files import json_text
 from .evaluate import CandidateResult
 from .spec import spec_summary
 from .table import front_extras, write_table
-
 
 #: The first line of every ``configs/best<k>.yaml`` an exploration writes.
 _CONFIG_MARK = "of the exploration:"
