@@ -17,9 +17,10 @@ the run where it varies by at most ``SEGMENT_TOLERANCE`` (M + mu), for t in [t_k
     e_ddot(t) = beta (-2 lambda e_dot_k - lambda^2 e_k) + alpha e_ddot(t_r) + w(t)
     beta = M / (M + mu0),   alpha = mu0 / (M + mu0)   (alpha = 0: variants without the reading)
 
-exactly, with every other effect in w. Within a segment this is a linear sampled system, so
+exactly, with every other effect in w. Within a segment this is a linear sampled system (its
+kernels and convolutions are in :mod:`mrr_toolkit.loop_kernels`), so
 |e| at every plant step is bounded by the l1 convolution of its exact impulse responses
-(:func:`_respond`, per substep of the disturbance) with a bound W(t) >= |w(t)|, plus the response
+(:func:`respond`, per substep of the disturbance) with a bound W(t) >= |w(t)|, plus the response
 to the state at the segment's start (taken as a box of the envelope there). That is the
 tightest bound a linear argument gives for |w| <= W; nothing assumes a small T.
 
@@ -28,7 +29,7 @@ adaptive terms with r_k), and a slow input moves e_dot and e_ddot little, which 
 cannot see. So w = w_s + w_r: the smooth share w_s with |w_s| <= W_s and increments from one
 plant substep to the next bounded by D0 (into a sample: the new command) and D1 (within it), and
 the rough rest bounded by its size. With s the exact response to a unit step and dc its final
-value, the response to w_s is exactly ``dc w_s(t) + sum (s - dc) dw_s`` (:func:`_segment_kernels`),
+value, the response to w_s is exactly ``dc w_s(t) + sum (s - dc) dw_s`` (:func:`segment_kernels`),
 so each output is bounded by min(l1 * W, l1 * W_r + |dc| W_s + |s - dc| * D) (the two bounds
 hold each). Smooth are the viscous and position parts of the friction mismatch (continuous
 through a reversal), the sign-dependent parts away from reversal windows (where a stretch ends
@@ -54,10 +55,10 @@ datasheet (friction varies with position no faster than its ``spatial_frequency`
   start at rest, and a joint at rest through a whole sample needs its held command within the
   static limit (:meth:`EnvelopeProblem.pulse_counts`): 2 plus the longest run of samples that
   pass that test. Otherwise the pulse counts in every sample of the window. Counted pulses
-  are placed at the window's worst samples (:func:`_worst_pulses`);
+  are placed at the window's worst samples (:func:`worst_pulses`);
   The premise's acceleration test is one-sided and sign-aware in the window's own pulses
   (they oppose the drive's sign, so the loop's later response to them is its kernel's positive
-  part, :func:`_adverse_kernel`);
+  part, :func:`adverse_kernel`);
 * the robust and the adaptive terms as bounded inputs (their help is not credited): |u| <= sum
   rho w min(1, w |r|bound / eps), |v| <= sum w min(projection bound, k T sum |w| |r|bound);
   except u_u = -rho_f sat(r / eps), whose weight is 1: within its boundary layer it is exactly
@@ -92,12 +93,12 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
 from scipy.ndimage import maximum_filter1d
-from scipy.signal import oaconvolve
 
 from .friction import (estimate_box_bounds, parameter_split, rate_bounds, sign_pulse,
                        viscous_bounds, window_bounds)
+from .loop_kernels import (buffers, causal, kernel_heads, pulse_response, respond,
+                           segment_kernels, signed_parts, stack_heads, worst_pulses)
 from .sensor_load import SENSITIVITY_MARGIN, reference_sensor_profile
 
 #: Largest variation of a joint's own load inertia within one segment, relative to M + mu.
@@ -110,8 +111,6 @@ MAX_PASSES = 40
 DIVERGED = 1.0
 #: Longest reversal window [samples] whose pulses are placed one by one (longer: every sample).
 MAX_PULSE_WINDOW = 256
-#: Values [-] the worst placement of pulses forms at a time (about 32 MB).
-PULSE_CHUNK = 2 ** 22
 #: The simulated sensor noise is a standard Gaussian clipped at this many sigmas.
 NOISE_SIGMAS = 3.0
 _NL_SLOPE = 1.5 * math.sqrt(3.0)  # max |N(x)| / |x| of the cubic nonlinearity, times nl FS
@@ -213,133 +212,6 @@ class Certificate:
         return out
 
 
-@njit(cache=True)
-def _respond(lam, beta, alpha, S, a, frac, L, T, e0, ed0, hist, m_in, e_out, ed_out, acc_out,
-             r_out, dacc_out, kappa=0.0):
-    """Signed response over L samples of the sampled loop (module docstring) from the state
-    (e0 [rad], ed0 [rad/s], hist: the error accelerations [rad/s^2] of the last substeps of the
-    a + 2 samples before, oldest first), to a unit acceleration disturbance [rad/s^2] during
-    substep ``m_in`` of the first sample (none if m_in < 0). ``dacc_out`` (L, S): each
-    substep's acceleration less that of the last substep of the sample before (what a sensor
-    reading taken just before the sample misses). ``kappa`` [1/s]: the slope of the robust
-    term ``-rho_f sat(r / eps)`` per unit M + mu0, a linear feedback on r_k in its boundary
-    layer."""
-    h = T / S
-    off = a + 2
-    accl = np.zeros(L + off + 1)  # accl[off + j]: acceleration in the last substep of sample j-1
-    for j in range(off):
-        accl[j + 1] = hist[j]
-    e, ed = e0, ed0
-    for k in range(L):
-        r_out[k] = ed + lam * e
-        ed_out[k, 0] = ed
-        va = accl[off + k - a]
-        vb = accl[off + k - a - 1]
-        base = (beta * (-2.0 * lam * ed - lam * lam * e) - kappa * (ed + lam * e)
-                + alpha * ((1.0 - frac) * va + frac * vb))
-        prev = accl[off + k]
-        acc = 0.0
-        for m in range(S):
-            acc = base + (1.0 if (k == 0 and m == m_in) else 0.0)
-            acc_out[k, m] = acc
-            dacc_out[k, m] = acc - prev
-            e += h * ed + 0.5 * h * h * acc
-            ed += h * acc
-            e_out[k, m] = e
-            ed_out[k, m + 1] = ed
-        accl[off + k + 1] = acc
-
-
-def _buffers(L, S):
-    return [np.empty((L, S)), np.empty((L, S + 1)), np.empty((L, S)), np.empty(L),
-            np.empty((L, S))]
-
-
-def _segment_kernels(lam, beta, alpha, S, a, frac, L, T, with_init=True, kappa=0.0):
-    """Kernels of one segment: (disturbance, initial, smooth), each over the outputs (e (L, S),
-    e_dot (L, S+1), e_ddot (L, S), r (L,), the e_ddot change since the sample before (L, S)).
-
-    The disturbance kernels sum over the sample's substeps |response| to a unit acceleration
-    disturbance held for one substep; the initial ones (a stack over e, e_dot and the a + 2
-    history accelerations) are |responses| to a unit initial value. ``smooth`` = (rate0, rate1,
-    dc) bounds the response to a disturbance given by its increments (:meth:`EnvelopeProblem.
-    joint_pass`): with s the signed response to a unit step that starts at substep m of a
-    sample and dc its final value (per output substep), y = dc w(t) + sum s~ dw exactly, s~ = s
-    - dc where the step has started and 0 before; rate0 is |s~| of steps at a sample's first
-    substep, rate1 the sum over the others, dc |dc| per output substep."""
-    zero = np.zeros(a + 2)
-    dist = [np.zeros((L, S)), np.zeros((L, S + 1)), np.zeros((L, S)), np.zeros(L),
-            np.zeros((L, S))]
-    H = [np.zeros_like(d) for d in dist]       # signed response to a whole sample of input
-    buf = _buffers(L, S)
-    for m_in in range(S):
-        _respond(lam, beta, alpha, S, a, frac, L, T, 0.0, 0.0, zero, m_in, *buf, kappa)
-        for o, hh, bb in zip(dist, H, buf):
-            o += np.abs(bb)
-            hh += bb
-    dc = [hh.sum(axis=0) for hh in H]
-    before = [np.concatenate([np.zeros((1,) + hh.shape[1:]), np.cumsum(hh, axis=0)[:-1]])
-              for hh in H]
-    rate0 = [np.zeros_like(d) for d in dist]
-    rate1 = [np.zeros_like(d) for d in dist]
-    partial = [np.zeros_like(d) for d in dist]
-    for m_in in range(S - 1, -1, -1):
-        _respond(lam, beta, alpha, S, a, frac, L, T, 0.0, 0.0, zero, m_in, *buf, kappa)
-        for q in range(5):
-            partial[q] += buf[q]
-            st = partial[q] + before[q] - dc[q]
-            # Outputs of the first sample that precede the step's start are not its response.
-            if q == 3:
-                st[0] = 0.0
-            elif q == 1:
-                st[0, :m_in + 1] = 0.0
-            else:
-                st[0, :m_in] = 0.0
-            (rate0 if m_in == 0 else rate1)[q] += np.abs(st)
-    init = []
-    for c in range(a + 4 if with_init else 0):
-        hist = np.zeros(a + 2)
-        if c >= 2:
-            hist[c - 2] = 1.0
-        _respond(lam, beta, alpha, S, a, frac, L, T, 1.0 if c == 0 else 0.0,
-                 1.0 if c == 1 else 0.0, hist, -1, *buf, kappa)
-        init.append([np.abs(bb) for bb in buf])
-    init = [np.stack([x[q] for x in init]) for q in range(5)] if with_init else None
-
-    def cut(d):
-        return ([_truncate(d[:, m]) for m in range(d.shape[1])] if d.ndim == 2
-                else _truncate(d))
-
-    smooth = ([cut(x) for x in rate0], [cut(x) for x in rate1], [np.abs(x) for x in dc])
-    return [cut(d) for d in dist], init, smooth
-
-
-def _adverse_kernel(lam, beta, alpha, S, a, frac, L, T, kappa=0.0) -> np.ndarray:
-    """(L, S): per lag (samples) and output substep, the sum over the input substeps of the
-    *positive part* of e_ddot's signed response to a unit acceleration disturbance held for
-    one substep, lag 0 left out. A disturbance y with -s y in [0, P] in every substep moves
-    -s e_ddot at a later sample by at most this kernel's convolution with P (the sign-aware
-    bound of :meth:`EnvelopeProblem.pulse_counts`); within its own sample y moves e_ddot only
-    directly (the command is held), so lag 0 is that direct share alone."""
-    return _signed_parts(lam, beta, alpha, S, a, frac, L, T, kappa)[0]
-
-
-def _signed_parts(lam, beta, alpha, S, a, frac, L, T, kappa=0.0) -> tuple:
-    """(pos_edd, neg_e), each (L, S) per lag and output substep, summed over the input
-    substeps: the positive part of e_ddot's signed response to a unit acceleration disturbance
-    held for one substep (lag 0 left out, :func:`_adverse_kernel`), and the negative part of
-    e's (a disturbance y with -s y >= 0 can raise s e only through it)."""
-    zero = np.zeros(a + 2)
-    pos, neg = np.zeros((L, S)), np.zeros((L, S))
-    buf = _buffers(L, S)
-    for m_in in range(S):
-        _respond(lam, beta, alpha, S, a, frac, L, T, 0.0, 0.0, zero, m_in, *buf, kappa)
-        pos += np.maximum(buf[2], 0.0)
-        neg += np.maximum(-buf[0], 0.0)
-    pos[0] = 0.0
-    return pos, neg
-
-
 def _segments(mu: np.ndarray, M: float, tol: float, min_len: int) -> list:
     """Cut the K samples into runs where mu [kg m^2] varies by at most ``tol`` (M + mu),
     none shorter than ``min_len`` (but the last)."""
@@ -359,82 +231,6 @@ def _segments(mu: np.ndarray, M: float, tol: float, min_len: int) -> list:
         out.append((k0, k))
         k0 = k
     return out
-
-
-def _truncate(g: np.ndarray, rel: float = 1e-12) -> tuple[np.ndarray, float]:
-    """(head, tail): the kernel g >= 0 cut where what follows sums to at most ``rel`` of it,
-    and that sum (added to the convolution times max W, so the cut stays an upper bound)."""
-    tail = np.cumsum(g[::-1])[::-1]
-    total = tail[0] if g.size else 0.0
-    cut = int(np.searchsorted(-tail, -rel * total)) if total > 0 else 1
-    cut = max(1, min(cut, g.size))
-    return g[:cut].copy(), float(tail[cut]) if cut < g.size else 0.0
-
-
-def _stack_heads(kernels) -> np.ndarray:
-    """(L, m) the truncated kernels side by side, each padded with its own tail sum (which
-    bounds every value it dropped)."""
-    L = max(h.size for h, _ in kernels)
-    return np.column_stack([np.r_[h, np.full(L - h.size, t)] for h, t in kernels])
-
-
-def _worst_pulses(P: np.ndarray, heads: np.ndarray, tails: np.ndarray, n_p: int, span: int,
-                  min_lag: int = 0) -> np.ndarray:
-    """(span, C) bound on the response to at most ``n_p`` pulses, one sample each, at any of
-    the window's samples j (magnitudes ``P`` (Lw,) [rad/s^2]): at every output sample t (from
-    the window's first), the sum of the n_p largest P_j G(t - j) over j with t - j >=
-    ``min_lag``, G the kernel ``heads`` (H, C) [lags], ``tails`` (C,) beyond it."""
-    Lw, (H, C) = P.size, heads.shape
-    n_p = min(n_p, Lw)
-    out = np.empty((span, C))
-    near = min(span, H + Lw)
-    padded = np.concatenate([heads, tails[None, :]])
-    rows = max(1, PULSE_CHUNK // max(1, Lw * C))
-    for t0 in range(0, near, rows):
-        t = np.arange(t0, min(near, t0 + rows))[:, None]
-        lag = t - np.arange(Lw)[None, :]                        # (rows, Lw)
-        vals = np.where((lag >= min_lag)[..., None],
-                        P[None, :, None] * padded[np.clip(lag, 0, H)], 0.0)
-        vals.sort(axis=1)
-        out[t0:t0 + t.shape[0]] = vals[:, Lw - n_p:, :].sum(axis=1)
-    out[near:] = n_p * float(P.max()) * tails[None, :]
-    return out
-
-
-#: Largest K * kernel length [-] convolved directly rather than by FFT (measured break-even).
-_DIRECT_MAX = 400_000
-
-
-def _heads(kernels, n: int, first: int) -> np.ndarray:
-    """(n, C): the truncated kernels' heads side by side, zero past their cut and before lag
-    ``first`` (only what a convolution with them certainly met)."""
-    G = np.zeros((n, len(kernels)))
-    for m, (head, _) in enumerate(kernels):
-        n_h = min(head.size, n)
-        G[first:n_h, m] = head[first:n_h]
-    return G
-
-
-def _pulse_response(P: np.ndarray, G: np.ndarray) -> np.ndarray:
-    """(Lw, C): y[t, c] = sum_{j <= t} G[t - j, c] P[j] over a window's own samples, G (>= Lw,
-    C) [lags] a kernel (its lag-0 row included as it is)."""
-    Lw = P.size
-    out = np.empty((Lw, G.shape[1]))
-    for c in range(G.shape[1]):
-        out[:, c] = np.convolve(P, G[:Lw, c])[:Lw]
-    return out
-
-
-def _causal(W, g):
-    """y[k] >= sum_j g[k - j] W[j] for k < K: a causal convolution with the truncated kernel
-    ``g = (head, tail)`` (overlap-add FFT), its cut tail counted at max W."""
-    head, tail = g
-    K = W.size
-    if head.size > 1 and K * min(K, head.size) > _DIRECT_MAX:
-        y = oaconvolve(W, head)[:K]
-    else:  # short: a direct sum is faster than the transforms' set-up
-        y = np.convolve(W, head[:K])[:K]
-    return np.maximum(y, 0.0) * (1.0 + 1e-9) + tail * float(W.max(initial=0.0)) + 1e-300
 
 
 def _window_max(x: np.ndarray, before: int, after: int) -> np.ndarray:
@@ -606,7 +402,7 @@ class EnvelopeProblem:
 
     def kernels(self, i: int, loop: JointLoop, seg: int) -> tuple:
         """(disturbance kernels, initial-state kernels, smooth kernels) of joint i's segment
-        ``seg`` (:func:`_segment_kernels`)."""
+        ``seg`` (:func:`segment_kernels`)."""
         k0, k1 = self.segments[i][seg]
         beta, alpha, _ = self._loop_constants(i, loop, k0)
         kappa = self._kappa(i, loop, k0)
@@ -614,20 +410,20 @@ class EnvelopeProblem:
         key = (i, seg, loop.lam, kappa, self.variant)
         if key not in self._kernel_cache:
             L = k1 - k0
-            dist, init, smooth = _segment_kernels(loop.lam, beta, alpha, self.substeps, a,
-                                                  frac, L, self.T, with_init=seg > 0,
-                                                  kappa=kappa)
+            dist, init, smooth = segment_kernels(loop.lam, beta, alpha, self.substeps, a,
+                                                 frac, L, self.T, with_init=seg > 0,
+                                                 kappa=kappa)
             if seg == 0:  # exact start: the signed response from (e0, e_dot0)
                 e0, ed0 = self.initial_error[i]
-                buf = _buffers(L, self.substeps)
-                _respond(loop.lam, beta, alpha, self.substeps, a, frac, L, self.T, e0, ed0,
-                         np.zeros(a + 2), -1, *buf, kappa)
+                buf = buffers(L, self.substeps)
+                respond(loop.lam, beta, alpha, self.substeps, a, frac, L, self.T, e0, ed0,
+                        np.zeros(a + 2), -1, *buf, kappa)
                 init = [np.abs(x)[None] for x in buf]
             self._kernel_cache[key] = (dist, init, smooth)
         return self._kernel_cache[key]
 
     def adverse_kernels(self, i: int, loop: JointLoop, seg: int) -> tuple:
-        """:func:`_signed_parts` of joint i's segment ``seg``, over the lags a reversal
+        """:func:`signed_parts` of joint i's segment ``seg``, over the lags a reversal
         window can span (at most ``MAX_PULSE_WINDOW``)."""
         k0, k1 = self.segments[i][seg]
         beta, alpha, _ = self._loop_constants(i, loop, k0)
@@ -635,7 +431,7 @@ class EnvelopeProblem:
         a, frac = self._delay(i)
         key = ("adverse", i, seg, loop.lam, kappa, self.variant)
         if key not in self._kernel_cache:
-            self._kernel_cache[key] = _signed_parts(
+            self._kernel_cache[key] = signed_parts(
                 loop.lam, beta, alpha, self.substeps, a, frac,
                 min(k1 - k0, MAX_PULSE_WINDOW + 1), self.T, kappa)
         return self._kernel_cache[key]
@@ -862,7 +658,7 @@ class EnvelopeProblem:
         while the premises hold, every pulse y of the window opposes s1 (-s1 y in [0, P]: the
         model's old sign against the new or the static friction holding a drive of sign s1),
         so later samples feel them through the positive part of e_ddot's kernel alone
-        (:func:`_adverse_kernel`), which is nearly 0 over a window (the loop first pushes
+        (:func:`adverse_kernel`), which is nearly 0 over a window (the loop first pushes
         back); every other input counts by its size. The first-exit argument of the fixed
         point covers the circularity: ``edd_adv`` is an assumed envelope like the others.
 
@@ -877,7 +673,7 @@ class EnvelopeProblem:
         limit holds the joint only if s1 X <= (f_c + f_s + rho_f) / (M + mu0) + alpha
         |e_ddot(t_r)| + W_other + c (s1 e_k)max and -s1 X <= the same with c |e_k|max. The
         window's pulses only lower s1 e (through the negative part of e's kernel,
-        :func:`_signed_parts`), so (s1 e)max is sign-aware in them as ``edd_adv`` is.
+        :func:`signed_parts`), so (s1 e)max is sign-aware in them as ``edd_adv`` is.
         The count is 2 plus the longest run of samples that pass that test; a window where
         the premises fail counts every sample. A window where |e_ddot| < |qdd_d| throughout
         holds one pulse (the velocity is monotone)."""
@@ -966,9 +762,9 @@ class EnvelopeProblem:
                 g0 = rate0[q] if q == 3 else rate0[q][m]
                 g1 = rate1[q] if q == 3 else rate1[q][m]
                 c = float(dc[q]) if q == 3 else float(dc[q][m])
-                whole = _causal(w_seg, g)
-                rough = _causal(wr, g)
-                rate = _causal(d0, g0) + _causal(d1, g1)
+                whole = causal(w_seg, g)
+                rough = causal(wr, g)
+                rate = causal(d0, g0) + causal(d1, g1)
                 split = rough + c * (ws_prev if prev else ws) + rate
                 if q == 2:  # and e_ddot less its own sample's friction mismatch (below)
                     return np.minimum(whole, split), whole, rough, c, rate
@@ -1006,26 +802,26 @@ class EnvelopeProblem:
                 if lo >= hi:
                     continue
                 if heads is None:
-                    heads = [_stack_heads(dist[q]) if q != 3 else dist[3][0][:, None]
+                    heads = [stack_heads(dist[q]) if q != 3 else dist[3][0][:, None]
                              for q in range(5)]
                     tails = [np.array([g[1] for g in dist[q]]) if q != 3
                              else np.array([dist[3][1]]) for q in range(5)]
                 if n_p < b - a:
                     span = k1 - lo
                     for q, x in enumerate((E, Ed, Ea, R, Dd)):
-                        add = _worst_pulses(P[lo:hi], heads[q], tails[q], n_p, span)
+                        add = worst_pulses(P[lo:hi], heads[q], tails[q], n_p, span)
                         if q == 3:
                             x[lo:k1] += add[:, 0]
                         else:
                             x[lo:k1] += add
                         if q == 0:
                             own_e[(a, b)] = add[:hi - lo]
-                    own = _worst_pulses(P[lo:hi], heads[2], tails[2], n_p, span, min_lag=1)
+                    own = worst_pulses(P[lo:hi], heads[2], tails[2], n_p, span, min_lag=1)
                     Enf[lo:k1] += own
                     own = own[:hi - lo]
                 elif b - a <= MAX_PULSE_WINDOW:  # the window's pulses are in W: their share
-                    own = _pulse_response(P[lo:hi], _heads(dist[2], hi - lo, 1))
-                    own_e[(a, b)] = _pulse_response(P[lo:hi], _heads(dist[0], hi - lo, 0))
+                    own = pulse_response(P[lo:hi], kernel_heads(dist[2], hi - lo, 1))
+                    own_e[(a, b)] = pulse_response(P[lo:hi], kernel_heads(dist[0], hi - lo, 0))
                 else:
                     continue
                 if b - a > MAX_PULSE_WINDOW:
@@ -1036,11 +832,11 @@ class EnvelopeProblem:
                 if pos is None:
                     pos, neg = self.adverse_kernels(i, loop, seg)
                 Eadv[lo:hi] = (np.maximum(Enf[lo:hi] - own, 0.0)
-                               + _pulse_response(P[lo:hi], pos[:hi - lo]))
+                               + pulse_response(P[lo:hi], pos[:hi - lo]))
                 # and s1 e, which decides whether the held command can stay within the static
                 # limit: the window's pulses lower it but through e's negative part
                 Eadv_e[lo:hi] = (np.maximum(E[lo:hi] - own_e[(a, b)], 0.0)
-                                 + _pulse_response(P[lo:hi], neg[:hi - lo]))
+                                 + pulse_response(P[lo:hi], neg[:hi - lo]))
         e_plant = np.r_[e0, E.ravel()]
         e_start = np.r_[e0, E[:-1, -1]]
         # s1 e over each sample, its start (the end of the sample before) included; no

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from mrr_toolkit.catalog import FrictionParams, FrictionSpec
-from mrr_toolkit.envelope import _respond, _segment_kernels, _truncate, _worst_pulses
 from mrr_toolkit.friction import window_bounds
+from mrr_toolkit.loop_kernels import respond, segment_kernels, truncate, worst_pulses
 
 from conftest import robot_data, run_script, write_yaml
 
@@ -29,7 +29,7 @@ def test_kernels_of_a_fast_sampled_loop_have_the_continuous_gains(lam):
     r = e' + lambda e (r' = -lambda r + w)."""
     T, S = 1e-4, 2
     K = int(12 / (lam * T))
-    dist, _, _ = _segment_kernels(lam, 1.0, 0.0, S, 0, 0.0, K, T, with_init=False)
+    dist, _, _ = segment_kernels(lam, 1.0, 0.0, S, 0, 0.0, K, T, with_init=False)
     e_sum = dist[0][0][0].sum() + dist[0][0][1]
     r_sum = dist[3][0].sum() + dist[3][1]
     assert e_sum == pytest.approx(1 / lam ** 2, rel=2e-3)
@@ -43,7 +43,7 @@ def test_the_robust_terms_boundary_layer_is_part_of_the_loop(kappa):
     norms are the DC gains 1 / (lambda (lambda + kappa)) for e and 1 / (lambda + kappa) for r."""
     lam, T, S = 50.0, 1e-4, 2
     K = int(12 / (lam * T))
-    dist, _, _ = _segment_kernels(lam, 1.0, 0.0, S, 0, 0.0, K, T, with_init=False, kappa=kappa)
+    dist, _, _ = segment_kernels(lam, 1.0, 0.0, S, 0, 0.0, K, T, with_init=False, kappa=kappa)
     assert dist[0][0][0].sum() + dist[0][0][1] == pytest.approx(1 / (lam * (lam + kappa)),
                                                                 rel=3e-3)
     assert dist[3][0].sum() + dist[3][1] == pytest.approx(1 / (lam + kappa), rel=3e-3)
@@ -55,7 +55,7 @@ def test_the_response_integrates_a_held_acceleration_exactly():
     T, S, L = 1e-3, 4, 3
     out = [np.empty((L, S)), np.empty((L, S + 1)), np.empty((L, S)), np.empty(L),
            np.empty((L, S))]
-    _respond(0.0, 1.0, 0.0, S, 0, 0.0, L, T, 0.0, 0.0, np.zeros(2), 0, *out)
+    respond(0.0, 1.0, 0.0, S, 0, 0.0, L, T, 0.0, 0.0, np.zeros(2), 0, *out)
     h = T / S
     expected = [0.5 * h * h + m * h * h for m in range(L * S)]
     np.testing.assert_allclose(out[0].ravel(), expected, rtol=1e-12)
@@ -70,15 +70,15 @@ def test_worst_placement_of_pulses_is_the_brute_force_maximum(n_p, min_lag, chun
     whether the values are formed at once or a few rows at a time."""
     import itertools
 
-    import mrr_toolkit.envelope as envelope
+    import mrr_toolkit.loop_kernels as loop_kernels
 
-    monkeypatch.setattr(envelope, "PULSE_CHUNK", chunk)
+    monkeypatch.setattr(loop_kernels, "PULSE_CHUNK", chunk)
     rng = np.random.default_rng(3)
     Lw, H, C, span = 6, 9, 2, 20
     P = rng.uniform(0.2, 2.0, Lw)
     heads = rng.uniform(0.0, 1.0, (H, C))
     tails = rng.uniform(0.0, 0.05, C)
-    got = _worst_pulses(P, heads, tails, n_p, span, min_lag=min_lag)
+    got = worst_pulses(P, heads, tails, n_p, span, min_lag=min_lag)
 
     def G(lag):
         return heads[lag] if lag < H else tails
@@ -96,7 +96,7 @@ def test_worst_placement_of_pulses_is_the_brute_force_maximum(n_p, min_lag, chun
 
 def test_truncation_keeps_the_kernel_sum():
     g = np.exp(-np.arange(5000) / 50.0)
-    head, tail = _truncate(g)
+    head, tail = truncate(g)
     assert head.size < g.size
     assert head.sum() + tail == pytest.approx(g.sum(), rel=1e-12)
     assert tail <= 1e-12 * g.sum()

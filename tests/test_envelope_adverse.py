@@ -12,8 +12,8 @@ import pytest
 
 import mrr_toolkit as mrr
 from mrr_toolkit import envelope as E
-from mrr_toolkit.envelope import (_adverse_kernel, _buffers, _pulse_response, _respond,
-                                  _signed_parts)
+from mrr_toolkit.loop_kernels import (adverse_kernel, buffers, pulse_response, respond,
+                                      signed_parts)
 from mrr_toolkit.verify import check_run, prepare
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "analysis"))
@@ -24,8 +24,8 @@ def _signed(lam, beta, alpha, S, a, frac, L, T, kappa, q=2):
     e_ddot, q = 0: e)."""
     out = []
     for m_in in range(S):
-        buf = _buffers(L, S)
-        _respond(lam, beta, alpha, S, a, frac, L, T, 0.0, 0.0, np.zeros(a + 2), m_in, *buf,
+        buf = buffers(L, S)
+        respond(lam, beta, alpha, S, a, frac, L, T, 0.0, 0.0, np.zeros(a + 2), m_in, *buf,
                  kappa)
         out.append(buf[q].copy())
     return out
@@ -43,11 +43,11 @@ def test_pulses_of_one_sign_move_e_ddot_later_by_at_most_the_positive_part(param
     is the input itself (the command is held)."""
     lam, beta, alpha, S, a, frac, kappa = params
     T, Lw = 1e-3, 40
-    pos = _adverse_kernel(lam, beta, alpha, S, a, frac, Lw, T, kappa)
+    pos = adverse_kernel(lam, beta, alpha, S, a, frac, Lw, T, kappa)
     h = _signed(lam, beta, alpha, S, a, frac, Lw, T, kappa)
     rng = np.random.default_rng(11)
     P = rng.uniform(0.2, 2.0, Lw)
-    bound = _pulse_response(P, pos)
+    bound = pulse_response(P, pos)
     assert np.all(pos[0] == 0.0) and np.all(pos >= 0.0)
     for trial in range(8):
         y = -P[:, None] * rng.uniform(0.0, 1.0, (Lw, S))
@@ -80,11 +80,11 @@ def test_pulses_of_one_sign_raise_s_e_by_at_most_the_negative_part(params):
     with the worst input reaching it."""
     lam, beta, alpha, S, a, frac, kappa = params
     T, Lw = 1e-3, 60
-    _, neg = _signed_parts(lam, beta, alpha, S, a, frac, Lw, T, kappa)
+    _, neg = signed_parts(lam, beta, alpha, S, a, frac, Lw, T, kappa)
     h = _signed(lam, beta, alpha, S, a, frac, Lw, T, kappa, q=0)
     rng = np.random.default_rng(5)
     P = rng.uniform(0.2, 2.0, Lw)
-    bound = _pulse_response(P, neg)
+    bound = pulse_response(P, neg)
     for _ in range(6):
         y = -P[:, None] * rng.uniform(0.0, 1.0, (Lw, S))
         resp = np.zeros((Lw, S))
@@ -103,7 +103,7 @@ def test_the_positive_part_is_small_over_a_window_and_far_below_the_l1_norm():
     first tens of samples the positive part is zero, while the l1 norm of the same lags is
     of order one."""
     lam, T, S = 100.0, 1e-3, 2
-    pos = _adverse_kernel(lam, 1.0, 0.0, S, 0, 0.0, 200, T, 0.0)
+    pos = adverse_kernel(lam, 1.0, 0.0, S, 0, 0.0, 200, T, 0.0)
     h = _signed(lam, 1.0, 0.0, S, 0, 0.0, 200, T, 0.0)
     l1 = sum(np.abs(x) for x in h)
     l1[0] = 0.0

@@ -9,9 +9,9 @@ import pytest
 
 from mrr_toolkit.catalog import DEFAULT_SPATIAL_FREQUENCY, FrictionParams, FrictionSpec
 from mrr_toolkit.controller import F_LOWER, F_UPPER, F_WIDTH, module_step
-from mrr_toolkit.envelope import _buffers, _causal, _respond, _segment_kernels
 from mrr_toolkit.friction import (estimate_box_bounds, projection_box, rate_bounds, sign_pulse,
                                   viscous_bounds, window_bounds)
+from mrr_toolkit.loop_kernels import buffers, causal, respond, segment_kernels
 from mrr_toolkit.plant import TrueFriction, friction_true
 
 from conftest import robot_data, run_script, write_yaml
@@ -22,8 +22,8 @@ def _signed_impulses(lam, beta, alpha, S, a, frac, L, T, kappa):
     """Per input substep m_in, the five signed responses to a unit impulse there."""
     out = []
     for m_in in range(S):
-        buf = _buffers(L, S)
-        _respond(lam, beta, alpha, S, a, frac, L, T, 0.0, 0.0, np.zeros(a + 2), m_in, *buf,
+        buf = buffers(L, S)
+        respond(lam, beta, alpha, S, a, frac, L, T, 0.0, 0.0, np.zeros(a + 2), m_in, *buf,
                  kappa)
         out.append(buf)
     return out
@@ -54,7 +54,7 @@ def test_step_kernels_bound_the_response_to_any_input_of_bounded_increments(para
     every output of every substep; for slowly varying inputs that is far below the l1 bound."""
     lam, beta, alpha, S, a, frac, kappa = params
     T, L = 1e-3, 300
-    dist, _, (rate0, rate1, dc) = _segment_kernels(lam, beta, alpha, S, a, frac, L, T,
+    dist, _, (rate0, rate1, dc) = segment_kernels(lam, beta, alpha, S, a, frac, L, T,
                                                    with_init=False, kappa=kappa)
     h = _signed_impulses(lam, beta, alpha, S, a, frac, L, T, kappa)
     rng = np.random.default_rng(7)
@@ -83,21 +83,21 @@ def test_step_kernels_bound_the_response_to_any_input_of_bounded_increments(para
                 g0 = rate0[q] if q == 3 else rate0[q][m]
                 g1 = rate1[q] if q == 3 else rate1[q][m]
                 c = float(dc[q]) if q == 3 else float(dc[q][m])
-                bound = c * (ws_prev if prev else Wv) + _causal(D0, g0) + _causal(D1, g1)
+                bound = c * (ws_prev if prev else Wv) + causal(D0, g0) + causal(D1, g1)
                 got = np.abs(y[q] if q == 3 else y[q][:, m])
                 assert np.all(got <= bound * (1 + 1e-9) + 1e-12), (q, m, trial)
                 if q in (1, 2) and trial == 0:
                     # e_dot and e_ddot of a slow input (increments of 1e-3 Ws a sample): the
                     # l1 bound of its size alone is far off.
-                    l1 = _causal(Wv, dist[q][m])
-                    slow = (c * Wv + _causal(np.r_[Ws, np.full(L - 1, 1e-3)], g0)
-                            + _causal(np.full(L, 1e-4), g1))
+                    l1 = causal(Wv, dist[q][m])
+                    slow = (c * Wv + causal(np.r_[Ws, np.full(L - 1, 1e-3)], g0)
+                            + causal(np.full(L, 1e-4), g1))
                     assert slow[-1] < 0.5 * l1[-1]
 
 
 def test_step_kernels_dc_is_the_steady_state_of_a_constant_input():
     lam, T, S = 50.0, 1e-3, 2
-    _, _, (_, _, dc) = _segment_kernels(lam, 0.8, 0.2, S, 0, 0.0, 2000, T, with_init=False,
+    _, _, (_, _, dc) = segment_kernels(lam, 0.8, 0.2, S, 0, 0.0, 2000, T, with_init=False,
                                         kappa=2.0)
     h = _signed_impulses(lam, 0.8, 0.2, S, 0, 0.0, 2000, T, 2.0)
     y = _superpose(h, np.ones((2000, S)))

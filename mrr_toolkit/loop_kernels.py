@@ -1,0 +1,225 @@
+"""The sampled joint loop's kernels, and the convolutions the envelope makes with them.
+
+Within a segment of nearly constant own load, each joint's error obeys the linear sampled loop of
+:mod:`mrr_toolkit.envelope` (``e_ddot = beta (-2 lambda e_dot_k - lambda^2 e_k) + alpha
+e_ddot(t_r) - kappa r_k + w``). :func:`respond` steps it exactly, per plant substep, from a state
+or a unit disturbance; from those responses come the l1 kernels of the disturbance and of the
+initial state, the step-response kernels of the smooth share (:func:`segment_kernels`), and the
+signed parts the reversal windows use (:func:`signed_parts`). The rest are the convolutions: a
+causal one with a truncated kernel whose cut tail still counts (:func:`causal`), the worst
+placement of a few pulses (:func:`worst_pulses`) and a window's own response
+(:func:`pulse_response`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+from scipy.signal import oaconvolve
+
+#: Values [-] the worst placement of pulses forms at a time (about 32 MB).
+PULSE_CHUNK = 2 ** 22
+
+
+@njit(cache=True)
+def respond(lam, beta, alpha, S, a, frac, L, T, e0, ed0, hist, m_in, e_out, ed_out, acc_out,
+            r_out, dacc_out, kappa=0.0):
+    """Signed response over L samples of the sampled loop (module docstring) from the state
+    (e0 [rad], ed0 [rad/s], hist: the error accelerations [rad/s^2] of the last substeps of the
+    a + 2 samples before, oldest first), to a unit acceleration disturbance [rad/s^2] during
+    substep ``m_in`` of the first sample (none if m_in < 0). ``dacc_out`` (L, S): each
+    substep's acceleration less that of the last substep of the sample before (what a sensor
+    reading taken just before the sample misses). ``kappa`` [1/s]: the slope of the robust
+    term ``-rho_f sat(r / eps)`` per unit M + mu0, a linear feedback on r_k in its boundary
+    layer."""
+    h = T / S
+    off = a + 2
+    accl = np.zeros(L + off + 1)  # accl[off + j]: acceleration in the last substep of sample j-1
+    for j in range(off):
+        accl[j + 1] = hist[j]
+    e, ed = e0, ed0
+    for k in range(L):
+        r_out[k] = ed + lam * e
+        ed_out[k, 0] = ed
+        va = accl[off + k - a]
+        vb = accl[off + k - a - 1]
+        base = (beta * (-2.0 * lam * ed - lam * lam * e) - kappa * (ed + lam * e)
+                + alpha * ((1.0 - frac) * va + frac * vb))
+        prev = accl[off + k]
+        acc = 0.0
+        for m in range(S):
+            acc = base + (1.0 if (k == 0 and m == m_in) else 0.0)
+            acc_out[k, m] = acc
+            dacc_out[k, m] = acc - prev
+            e += h * ed + 0.5 * h * h * acc
+            ed += h * acc
+            e_out[k, m] = e
+            ed_out[k, m + 1] = ed
+        accl[off + k + 1] = acc
+
+
+def buffers(L, S):
+    return [np.empty((L, S)), np.empty((L, S + 1)), np.empty((L, S)), np.empty(L),
+            np.empty((L, S))]
+
+
+def segment_kernels(lam, beta, alpha, S, a, frac, L, T, with_init=True, kappa=0.0):
+    """Kernels of one segment: (disturbance, initial, smooth), each over the outputs (e (L, S),
+    e_dot (L, S+1), e_ddot (L, S), r (L,), the e_ddot change since the sample before (L, S)).
+
+    The disturbance kernels sum over the sample's substeps |response| to a unit acceleration
+    disturbance held for one substep; the initial ones (a stack over e, e_dot and the a + 2
+    history accelerations) are |responses| to a unit initial value. ``smooth`` = (rate0, rate1,
+    dc) bounds the response to a disturbance given by its increments (:meth:`EnvelopeProblem.
+    joint_pass`): with s the signed response to a unit step that starts at substep m of a
+    sample and dc its final value (per output substep), y = dc w(t) + sum s~ dw exactly, s~ = s
+    - dc where the step has started and 0 before; rate0 is |s~| of steps at a sample's first
+    substep, rate1 the sum over the others, dc |dc| per output substep."""
+    zero = np.zeros(a + 2)
+    dist = [np.zeros((L, S)), np.zeros((L, S + 1)), np.zeros((L, S)), np.zeros(L),
+            np.zeros((L, S))]
+    H = [np.zeros_like(d) for d in dist]       # signed response to a whole sample of input
+    buf = buffers(L, S)
+    for m_in in range(S):
+        respond(lam, beta, alpha, S, a, frac, L, T, 0.0, 0.0, zero, m_in, *buf, kappa)
+        for o, hh, bb in zip(dist, H, buf):
+            o += np.abs(bb)
+            hh += bb
+    dc = [hh.sum(axis=0) for hh in H]
+    before = [np.concatenate([np.zeros((1,) + hh.shape[1:]), np.cumsum(hh, axis=0)[:-1]])
+              for hh in H]
+    rate0 = [np.zeros_like(d) for d in dist]
+    rate1 = [np.zeros_like(d) for d in dist]
+    partial = [np.zeros_like(d) for d in dist]
+    for m_in in range(S - 1, -1, -1):
+        respond(lam, beta, alpha, S, a, frac, L, T, 0.0, 0.0, zero, m_in, *buf, kappa)
+        for q in range(5):
+            partial[q] += buf[q]
+            st = partial[q] + before[q] - dc[q]
+            # Outputs of the first sample that precede the step's start are not its response.
+            if q == 3:
+                st[0] = 0.0
+            elif q == 1:
+                st[0, :m_in + 1] = 0.0
+            else:
+                st[0, :m_in] = 0.0
+            (rate0 if m_in == 0 else rate1)[q] += np.abs(st)
+    init = []
+    for c in range(a + 4 if with_init else 0):
+        hist = np.zeros(a + 2)
+        if c >= 2:
+            hist[c - 2] = 1.0
+        respond(lam, beta, alpha, S, a, frac, L, T, 1.0 if c == 0 else 0.0,
+                1.0 if c == 1 else 0.0, hist, -1, *buf, kappa)
+        init.append([np.abs(bb) for bb in buf])
+    init = [np.stack([x[q] for x in init]) for q in range(5)] if with_init else None
+
+    def cut(d):
+        return ([truncate(d[:, m]) for m in range(d.shape[1])] if d.ndim == 2
+                else truncate(d))
+
+    smooth = ([cut(x) for x in rate0], [cut(x) for x in rate1], [np.abs(x) for x in dc])
+    return [cut(d) for d in dist], init, smooth
+
+
+def adverse_kernel(lam, beta, alpha, S, a, frac, L, T, kappa=0.0) -> np.ndarray:
+    """(L, S): per lag (samples) and output substep, the sum over the input substeps of the
+    *positive part* of e_ddot's signed response to a unit acceleration disturbance held for
+    one substep, lag 0 left out. A disturbance y with -s y in [0, P] in every substep moves
+    -s e_ddot at a later sample by at most this kernel's convolution with P (the sign-aware
+    bound of :meth:`EnvelopeProblem.pulse_counts`); within its own sample y moves e_ddot only
+    directly (the command is held), so lag 0 is that direct share alone."""
+    return signed_parts(lam, beta, alpha, S, a, frac, L, T, kappa)[0]
+
+
+def signed_parts(lam, beta, alpha, S, a, frac, L, T, kappa=0.0) -> tuple:
+    """(pos_edd, neg_e), each (L, S) per lag and output substep, summed over the input
+    substeps: the positive part of e_ddot's signed response to a unit acceleration disturbance
+    held for one substep (lag 0 left out, :func:`adverse_kernel`), and the negative part of
+    e's (a disturbance y with -s y >= 0 can raise s e only through it)."""
+    zero = np.zeros(a + 2)
+    pos, neg = np.zeros((L, S)), np.zeros((L, S))
+    buf = buffers(L, S)
+    for m_in in range(S):
+        respond(lam, beta, alpha, S, a, frac, L, T, 0.0, 0.0, zero, m_in, *buf, kappa)
+        pos += np.maximum(buf[2], 0.0)
+        neg += np.maximum(-buf[0], 0.0)
+    pos[0] = 0.0
+    return pos, neg
+
+
+
+def truncate(g: np.ndarray, rel: float = 1e-12) -> tuple[np.ndarray, float]:
+    """(head, tail): the kernel g >= 0 cut where what follows sums to at most ``rel`` of it,
+    and that sum (added to the convolution times max W, so the cut stays an upper bound)."""
+    tail = np.cumsum(g[::-1])[::-1]
+    total = tail[0] if g.size else 0.0
+    cut = int(np.searchsorted(-tail, -rel * total)) if total > 0 else 1
+    cut = max(1, min(cut, g.size))
+    return g[:cut].copy(), float(tail[cut]) if cut < g.size else 0.0
+
+
+def stack_heads(kernels) -> np.ndarray:
+    """(L, m) the truncated kernels side by side, each padded with its own tail sum (which
+    bounds every value it dropped)."""
+    L = max(h.size for h, _ in kernels)
+    return np.column_stack([np.r_[h, np.full(L - h.size, t)] for h, t in kernels])
+
+
+def worst_pulses(P: np.ndarray, heads: np.ndarray, tails: np.ndarray, n_p: int, span: int,
+                 min_lag: int = 0) -> np.ndarray:
+    """(span, C) bound on the response to at most ``n_p`` pulses, one sample each, at any of
+    the window's samples j (magnitudes ``P`` (Lw,) [rad/s^2]): at every output sample t (from
+    the window's first), the sum of the n_p largest P_j G(t - j) over j with t - j >=
+    ``min_lag``, G the kernel ``heads`` (H, C) [lags], ``tails`` (C,) beyond it."""
+    Lw, (H, C) = P.size, heads.shape
+    n_p = min(n_p, Lw)
+    out = np.empty((span, C))
+    near = min(span, H + Lw)
+    padded = np.concatenate([heads, tails[None, :]])
+    rows = max(1, PULSE_CHUNK // max(1, Lw * C))
+    for t0 in range(0, near, rows):
+        t = np.arange(t0, min(near, t0 + rows))[:, None]
+        lag = t - np.arange(Lw)[None, :]                        # (rows, Lw)
+        vals = np.where((lag >= min_lag)[..., None],
+                        P[None, :, None] * padded[np.clip(lag, 0, H)], 0.0)
+        vals.sort(axis=1)
+        out[t0:t0 + t.shape[0]] = vals[:, Lw - n_p:, :].sum(axis=1)
+    out[near:] = n_p * float(P.max()) * tails[None, :]
+    return out
+
+
+#: Largest K * kernel length [-] convolved directly rather than by FFT (measured break-even).
+DIRECT_MAX = 400_000
+
+
+def kernel_heads(kernels, n: int, first: int) -> np.ndarray:
+    """(n, C): the truncated kernels' heads side by side, zero past their cut and before lag
+    ``first`` (only what a convolution with them certainly met)."""
+    G = np.zeros((n, len(kernels)))
+    for m, (head, _) in enumerate(kernels):
+        n_h = min(head.size, n)
+        G[first:n_h, m] = head[first:n_h]
+    return G
+
+
+def pulse_response(P: np.ndarray, G: np.ndarray) -> np.ndarray:
+    """(Lw, C): y[t, c] = sum_{j <= t} G[t - j, c] P[j] over a window's own samples, G (>= Lw,
+    C) [lags] a kernel (its lag-0 row included as it is)."""
+    Lw = P.size
+    out = np.empty((Lw, G.shape[1]))
+    for c in range(G.shape[1]):
+        out[:, c] = np.convolve(P, G[:Lw, c])[:Lw]
+    return out
+
+
+def causal(W, g):
+    """y[k] >= sum_j g[k - j] W[j] for k < K: a causal convolution with the truncated kernel
+    ``g = (head, tail)`` (overlap-add FFT), its cut tail counted at max W."""
+    head, tail = g
+    K = W.size
+    if head.size > 1 and K * min(K, head.size) > DIRECT_MAX:
+        y = oaconvolve(W, head)[:K]
+    else:  # short: a direct sum is faster than the transforms' set-up
+        y = np.convolve(W, head[:K])[:K]
+    return np.maximum(y, 0.0) * (1.0 + 1e-9) + tail * float(W.max(initial=0.0)) + 1e-300
