@@ -657,12 +657,29 @@ def _saturation(problem, robot) -> tuple:
     return tuple(why)
 
 
+def _command_saturation(problem, robot, loops, cert) -> tuple:
+    """Reasons why a certified loop may still command a motor past its limit (the bound of
+    :meth:`EnvelopeProblem.command_bound` over the envelope): the certificate, which models an
+    unsaturated loop, does not cover such a run."""
+    why = []
+    for i, (name, sheet) in enumerate(zip(robot.joint_names, robot.modules)):
+        peak = problem.command_bound(i, loops[i], cert.joints[i])
+        if peak > sheet.motor_torque_limit:
+            why.append(f"{name}: no certificate: within its envelope the controller may "
+                       f"command up to {peak:.4g} N m, above the motor's limit "
+                       f"{sheet.motor_torque_limit:g} N m (the certificate models an "
+                       "unsaturated loop): lower the initial error or the gains")
+    return tuple(why)
+
+
 def _certify(problem, robot, joints, variant):
     """The envelope certificate, and the joints' bounds replaced by the envelope's."""
     index = {name: i for i, name in enumerate(robot.joint_names)}
     loops = [joint_loop(robot, i, jb, variant, index) for i, jb in enumerate(joints)]
     cert = problem.certify(loops)
     saturated = _saturation(problem, robot)
+    if cert.certified and not saturated:
+        saturated = _command_saturation(problem, robot, loops, cert)
     if cert.certified and saturated:
         cert = dataclasses.replace(cert, certified=False, reasons=saturated)
     out = []

@@ -908,6 +908,41 @@ class EnvelopeProblem:
         return Certificate(tuple(envs), False, MAX_PASSES, self.rate, self.substeps,
                            ("the envelopes of the joints do not settle together",))
 
+    def command_bound(self, i: int, loop: JointLoop, env: JointEnvelope) -> float:
+        """Bound [N m] on joint i's commanded motor torque along the run while its errors stay
+        within ``env``: M (|qdd_d| + 2 lambda |e_dot| + lambda^2 |e|) + |hat f| + the reading
+        (saturated at full scale) / gamma + the robust and adaptive terms at their bounds. The
+        certificate models an unsaturated loop: it covers a run only when this stays within the
+        motor's limit (an initial error or a large gain can drive the first commands past it
+        even where the reference alone does not)."""
+        nom = self.robot.modules[i].friction.nominal
+        v_abs = self.qd_abs[:, i] + env.e_dot
+        feedback = loop.M * (self.qdd_abs[:, i] + 2.0 * loop.lam * env.e_dot
+                             + loop.lam ** 2 * env.e)
+        hat_f = abs(nom.b) * v_abs + nom.f_c + nom.f_s
+        reading = 0.0
+        if self.variant == "paper":
+            spec = self.sensors[i].spec
+            reading = (spec.full_scale + 0.5 * spec.resolution) / loop.gamma
+        y4 = nom.f_s / (math.e * nom.f_tau) if nom.f_tau > 0 else nom.f_s * v_abs ** 2
+        ybar = (v_abs, 1.0, 1.0, y4)
+        terms = np.zeros(self.K)
+        if loop.robust:
+            terms += loop.rho_u
+            for nn in range(4):
+                rho_n, eps_n = loop.robust_p[nn]
+                if math.isfinite(eps_n):
+                    terms += rho_n * ybar[nn]
+            for w, rho_c, eps_c in loop.robust_c:
+                if math.isfinite(eps_c):
+                    terms += rho_c * w
+        if loop.adaptive:
+            for nn in range(4):
+                terms += loop.F_max[nn] * ybar[nn]
+            for w, bound, _ in loop.adaptive_c:
+                terms += w * bound
+        return float(np.max(feedback + hat_f + reading + terms))
+
     def _why_open(self, i: int, loop: JointLoop, env: JointEnvelope) -> str:
         """One sentence on why joint i's envelope does not close."""
         name = self.robot.joint_names[i]
