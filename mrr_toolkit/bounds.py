@@ -657,18 +657,19 @@ def _saturation(problem, robot) -> tuple:
     return tuple(why)
 
 
-def _command_saturation(problem, robot, loops, cert) -> tuple:
-    """Reasons why a certified loop may still command a motor past its limit (the bound of
-    :meth:`EnvelopeProblem.command_bound` over the envelope): the certificate, which models an
-    unsaturated loop, does not cover such a run."""
+def _command_saturation(problem, robot, loops) -> tuple:
+    """Reasons why a loop's first command certainly exceeds a motor's limit (an initial error
+    or a large gain can ask for it where the reference alone does not,
+    :meth:`EnvelopeProblem.first_command_floor`): the run saturates at once, and the
+    certificate, which models an unsaturated loop, cannot cover it."""
     why = []
     for i, (name, sheet) in enumerate(zip(robot.joint_names, robot.modules)):
-        peak = problem.command_bound(i, loops[i], cert.joints[i])
-        if peak > sheet.motor_torque_limit:
-            why.append(f"{name}: no certificate: within its envelope the controller may "
-                       f"command up to {peak:.4g} N m, above the motor's limit "
-                       f"{sheet.motor_torque_limit:g} N m (the certificate models an "
-                       "unsaturated loop): lower the initial error or the gains")
+        floor = problem.first_command_floor(i, loops[i])
+        if floor > sheet.motor_torque_limit:
+            why.append(f"{name}: no certificate: its first command is at least {floor:.4g} "
+                       f"N m, above the motor's limit {sheet.motor_torque_limit:g} N m (the "
+                       "certificate models an unsaturated loop): lower the initial error or "
+                       "the gains")
     return tuple(why)
 
 
@@ -679,7 +680,7 @@ def _certify(problem, robot, joints, variant):
     cert = problem.certify(loops)
     saturated = _saturation(problem, robot)
     if cert.certified and not saturated:
-        saturated = _command_saturation(problem, robot, loops, cert)
+        saturated = _command_saturation(problem, robot, loops)
     if cert.certified and saturated:
         cert = dataclasses.replace(cert, certified=False, reasons=saturated)
     out = []

@@ -83,8 +83,14 @@ assumptions at every sample, for every joint at once: then no trajectory can lea
 first exit time the disturbance bounds still held up to that time, and they give a value
 strictly inside). If no pass does, there is no certificate.
 
-Not covered: actuator saturation (checked in the run), and the second-order remainder of the
-sensor torque's sensitivities, evaluated along the reference with a margin (relative size |e|).
+A reversal the plant locates inside a step changes the acceleration within a substep: the
+position kick that leaves (at most h^2 / 8 times the jump) is added with the loop's response to
+it (:meth:`EnvelopeProblem._kicks`).
+
+Not covered: actuator saturation (a first command that certainly saturates refuses the
+certificate, :meth:`EnvelopeProblem.first_command_floor`; later saturation fails the run's
+check), and the second-order remainder of the sensor torque's sensitivities, evaluated along
+the reference with a margin (relative size |e|).
 """
 
 from __future__ import annotations
@@ -98,7 +104,8 @@ from scipy.ndimage import maximum_filter1d
 from .friction import (estimate_box_bounds, parameter_split, rate_bounds, sign_pulse,
                        viscous_bounds, window_bounds)
 from .loop_kernels import (buffers, causal, kernel_heads, pulse_response, respond,
-                           segment_kernels, signed_parts, stack_heads, worst_pulses)
+                           segment_kernels, signed_parts, stack_heads, truncate,
+                           worst_pulses)
 from .sensor_load import SENSITIVITY_MARGIN, reference_sensor_profile
 
 #: Largest variation of a joint's own load inertia within one segment, relative to M + mu.
@@ -163,7 +170,9 @@ class JointEnvelope:
             where the joint can stick); 0 elsewhere. pulse_counts: per reversal window, the
             samples that can hold a stiction pulse. e_adverse: (K,) in reversal windows, bound
             on s1 e over the sample [rad] (how far the loop's own feedback can hold a joint at
-            rest against the drive); 0 elsewhere.
+            rest against the drive); 0 elsewhere. pulse: (K,) the stiction pulse's size per
+            unit M + mu0 [rad/s^2] where the velocity window holds 0 (the joints it moves feel
+            its jumps within a plant step); 0 elsewhere.
     """
 
     name: str
@@ -177,6 +186,7 @@ class JointEnvelope:
     e_ddot_adverse: np.ndarray = field(default_factory=lambda: np.zeros(0))
     pulse_counts: tuple = ()
     e_adverse: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    pulse: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @property
     def max_error(self) -> float:
@@ -421,6 +431,49 @@ class EnvelopeProblem:
                 init = [np.abs(x)[None] for x in buf]
             self._kernel_cache[key] = (dist, init, smooth)
         return self._kernel_cache[key]
+
+    def kick_kernels(self, i: int, loop: JointLoop, seg: int) -> list:
+        """|Responses| of joint i's segment ``seg`` to a unit error in e at a sample's start
+        (the outputs of :func:`~mrr_toolkit.loop_kernels.respond`, truncated as the
+        disturbance kernels are): what a position kick within a substep leaves."""
+        k0, k1 = self.segments[i][seg]
+        beta, alpha, _ = self._loop_constants(i, loop, k0)
+        kappa = self._kappa(i, loop, k0)
+        a, frac = self._delay(i)
+        key = ("kick", i, seg, loop.lam, kappa, self.variant)
+        if key not in self._kernel_cache:
+            L = k1 - k0
+            buf = buffers(L, self.substeps)
+            respond(loop.lam, beta, alpha, self.substeps, a, frac, L, self.T, 1.0, 0.0,
+                    np.zeros(a + 2), -1, *buf, kappa)
+            out = []
+            for x in buf:
+                x = np.abs(x)
+                out.append([truncate(x[:, m]) for m in range(x.shape[1])] if x.ndim == 2
+                           else truncate(x))
+            self._kernel_cache[key] = out
+        return self._kernel_cache[key]
+
+    def _kicks(self, i: int, loop: JointLoop, A: dict, P: np.ndarray) -> np.ndarray:
+        """(K,) bound [rad] on the position kicks within sample k's substeps. The plant locates
+        a velocity reversal (or a stick, or a break-away) within its step and changes the
+        acceleration there; within a substep of length h an acceleration that ranges over
+        Delta moves e by at most h^2 Delta / 8 away from what its mean held for the substep
+        gives (the kernels' input), at zero velocity change. Delta is joint i's own pulse P
+        where its velocity window holds 0, plus what the jumps of the other joints' pulses
+        (``A["pulse"]``) move its acceleration through its sensor (S_ij / gamma) and coupling
+        (I_m |z_mi^T z_j|), per unit M + mu0; every substep of the sample may hold one."""
+        h = self.T / self.substeps
+        Mt = self._segment_constants(i, loop)[2]
+        delta = P.copy()
+        pairs = {j: th for j, th in loop.pairs}
+        for j in range(self.n):
+            if j == i:
+                continue
+            c = self.profile.S[i, j] / loop.gamma + loop.I_m * pairs.get(j, 0.0)
+            if c > 0:
+                delta = delta + c * A["pulse"][j] / Mt
+        return self.substeps * h * h / 8.0 * delta
 
     def adverse_kernels(self, i: int, loop: JointLoop, seg: int) -> tuple:
         """:func:`signed_parts` of joint i's segment ``seg``, over the lags a reversal
@@ -837,6 +890,25 @@ class EnvelopeProblem:
                 # limit: the window's pulses lower it but through e's negative part
                 Eadv_e[lo:hi] = (np.maximum(E[lo:hi] - own_e[(a, b)], 0.0)
                                  + pulse_response(P[lo:hi], neg[:hi - lo]))
+        # Kicks within substeps (a reversal located inside a plant step): their size in the
+        # sample itself, then the loop's response from the next sample on.
+        kick = self._kicks(i, loop, A, P)
+        if np.any(kick > 0):
+            for seg, (k0, k1) in enumerate(self.segments[i]):
+                if not np.any(kick[k0:k1] > 0):
+                    continue
+                G = self.kick_kernels(i, loop, seg)
+                d = np.r_[0.0, kick[k0:k1 - 1]]  # felt from the sample after
+                add = {q: np.column_stack([causal(d, g) for g in G[q]]) for q in (0, 1, 2, 4)}
+                add[0] = add[0] + kick[k0:k1, None]  # and within the kick's own sample
+                E[k0:k1] += add[0]
+                Ed[k0:k1] += add[1]
+                Ea[k0:k1] += add[2]
+                Dd[k0:k1] += add[4]
+                R[k0:k1] += causal(d, G[3])
+                Enf[k0:k1] += add[2]  # of unknown sign: the one-sided bounds take it whole
+                Eadv_e[k0:k1] += add[0]
+                Eadv[k0:k1] += np.where(in_window[k0:k1, None], add[2], 0.0)
         e_plant = np.r_[e0, E.ravel()]
         e_start = np.r_[e0, E[:-1, -1]]
         # s1 e over each sample, its start (the end of the sample before) included; no
@@ -846,12 +918,12 @@ class EnvelopeProblem:
         name = self.robot.joint_names[i]
         return JointEnvelope(name, e_plant, np.maximum(E.max(axis=1), e_start),
                              Ed.max(axis=1), Ea.max(axis=1), R, Dd.max(axis=1), terms,
-                             Eadv.max(axis=1), tuple(counts), e_adv)
+                             Eadv.max(axis=1), tuple(counts), e_adv, P.copy())
 
     # ------------------------------------------------------------------ fixed points
     def zero_assumptions(self) -> dict:
         return {key: np.zeros((self.n, self.K))
-                for key in ("e", "ed", "edd", "r", "dedd", "edd_adv", "e_adv")}
+                for key in ("e", "ed", "edd", "r", "dedd", "edd_adv", "e_adv", "pulse")}
 
     @staticmethod
     def _within(env: JointEnvelope, A: dict, i: int) -> bool:
@@ -861,7 +933,7 @@ class EnvelopeProblem:
     def _fields(env: JointEnvelope):
         return (("e", env.e), ("ed", env.e_dot), ("edd", env.e_ddot), ("r", env.r),
                 ("dedd", env.de_ddot), ("edd_adv", env.e_ddot_adverse),
-                ("e_adv", env.e_adverse))
+                ("e_adv", env.e_adverse), ("pulse", env.pulse))
 
     @staticmethod
     def _assume(env: JointEnvelope, A: dict, i: int) -> None:
@@ -908,40 +980,27 @@ class EnvelopeProblem:
         return Certificate(tuple(envs), False, MAX_PASSES, self.rate, self.substeps,
                            ("the envelopes of the joints do not settle together",))
 
-    def command_bound(self, i: int, loop: JointLoop, env: JointEnvelope) -> float:
-        """Bound [N m] on joint i's commanded motor torque along the run while its errors stay
-        within ``env``: M (|qdd_d| + 2 lambda |e_dot| + lambda^2 |e|) + |hat f| + the reading
-        (saturated at full scale) / gamma + the robust and adaptive terms at their bounds. The
-        certificate models an unsaturated loop: it covers a run only when this stays within the
-        motor's limit (an initial error or a large gain can drive the first commands past it
-        even where the reference alone does not)."""
+    def first_command_floor(self, i: int, loop: JointLoop) -> float:
+        """Lower bound [N m] on |joint i's first command|, from what is known at t = 0: the
+        feedback M |qdd_d(0) - 2 lambda e_dot0 - lambda^2 e0| less the most the reading
+        (saturated at full scale), the friction model and the robust terms (at their bounds;
+        the adaptive states start at 0) can take off it. Above the motor's limit the run
+        saturates at once, which the certificate (an unsaturated loop) does not cover."""
         nom = self.robot.modules[i].friction.nominal
-        v_abs = self.qd_abs[:, i] + env.e_dot
-        feedback = loop.M * (self.qdd_abs[:, i] + 2.0 * loop.lam * env.e_dot
-                             + loop.lam ** 2 * env.e)
-        hat_f = abs(nom.b) * v_abs + nom.f_c + nom.f_s
-        reading = 0.0
+        e0, ed0 = self.initial_error[i]
+        feedback = loop.M * abs(self.qdd_start[i] - 2.0 * loop.lam * ed0 - loop.lam ** 2 * e0)
+        v0 = abs(self.qd_k[0, i] + ed0)
+        rest = abs(nom.b) * v0 + nom.f_c + nom.f_s
         if self.variant == "paper":
             spec = self.sensors[i].spec
-            reading = (spec.full_scale + 0.5 * spec.resolution) / loop.gamma
-        y4 = nom.f_s / (math.e * nom.f_tau) if nom.f_tau > 0 else nom.f_s * v_abs ** 2
-        ybar = (v_abs, 1.0, 1.0, y4)
-        terms = np.zeros(self.K)
+            rest += (spec.full_scale + 0.5 * spec.resolution) / loop.gamma
         if loop.robust:
-            terms += loop.rho_u
-            for nn in range(4):
-                rho_n, eps_n = loop.robust_p[nn]
-                if math.isfinite(eps_n):
-                    terms += rho_n * ybar[nn]
-            for w, rho_c, eps_c in loop.robust_c:
-                if math.isfinite(eps_c):
-                    terms += rho_c * w
-        if loop.adaptive:
-            for nn in range(4):
-                terms += loop.F_max[nn] * ybar[nn]
-            for w, bound, _ in loop.adaptive_c:
-                terms += w * bound
-        return float(np.max(feedback + hat_f + reading + terms))
+            y4 = nom.f_s / (math.e * nom.f_tau) if nom.f_tau > 0 else nom.f_s * v0 ** 2
+            rest += loop.rho_u + sum(rho * y for (rho, eps), y in zip(loop.robust_p,
+                                                                       (v0, 1.0, 1.0, y4))
+                                     if math.isfinite(eps))
+            rest += sum(rho_c * w for w, rho_c, eps_c in loop.robust_c if math.isfinite(eps_c))
+        return feedback - rest
 
     def _why_open(self, i: int, loop: JointLoop, env: JointEnvelope) -> str:
         """One sentence on why joint i's envelope does not close."""

@@ -298,14 +298,14 @@ def test_a_reference_that_saturates_a_motor_or_sensor_has_no_certificate(tmp_pat
 
 def test_an_initial_error_that_saturates_the_first_commands_has_no_certificate(tmp_path):
     """The reference alone is well within the motors, but an initial error of 10 mrad asks
-    j1's controller for about M lambda^2 e0 = 4000 N m against its 200 N m limit: the envelope
-    may close, yet it models an unsaturated loop, so bounds gives no certificate (exit 3),
-    saying why; 1e-5 rad of initial error stays within the limit and is certified."""
+    j1's controller for about M lambda^2 e0 = 4000 N m at once against its 200 N m limit: the
+    envelope may close, yet it models an unsaturated loop, so bounds gives no certificate
+    (exit 3), saying why; 1e-5 rad of initial error is certified."""
     data = robot_data("paper_planar3")
     data["scenario"] = {"duration": 1.0, "initial": {"q": [0.01, 0.0, 0.0]}}
     r = run_script(["bounds", str(write_yaml(tmp_path / "kick.yaml", data))])
     assert r.code == 3, r.out + r.err
-    assert "j1: no certificate: within its envelope the controller may command up to" in r.out
+    assert "j1: no certificate: its first command is at least" in r.out
     assert "above the motor's limit 200 N m" in r.out
     data["scenario"]["initial"]["q"] = [1e-5, 0.0, 0.0]
     r = run_script(["bounds", str(write_yaml(tmp_path / "small.yaml", data))])

@@ -136,3 +136,27 @@ def test_the_paper_robots_reversal_windows_count_fewer_pulses_than_samples(paper
         run = paper_setup.run(friction=fr)
         checks, _ = check_run(paper_setup, run, fr)
         assert max(c.envelope_use for c in checks) < 1.0
+
+
+def test_an_acceleration_that_changes_within_a_substep_moves_e_by_at_most_h2_delta_over_8():
+    """The kick bound of EnvelopeProblem._kicks: the plant splits a step at a reversal, so the
+    acceleration within a substep of length h is piecewise constant over a range Delta; the
+    position differs from what its mean held for the substep gives by at most h^2 Delta / 8
+    (two pieces, the switch in the middle, reach it), with the same velocity change."""
+    rng = np.random.default_rng(2)
+    h, delta = 5e-4, 1.7
+    worst = 0.0
+    for _ in range(2000):
+        cuts = np.sort(rng.uniform(0, h, rng.integers(1, 4)))
+        edges = np.r_[0.0, cuts, h]
+        acc = rng.uniform(0.0, delta, edges.size - 1)
+        acc[rng.integers(acc.size)] = 0.0
+        acc[rng.integers(acc.size)] = delta if acc.size > 1 else acc[0]
+        x = v = 0.0
+        for a, (t0, t1) in zip(acc, zip(edges[:-1], edges[1:])):
+            x += v * (t1 - t0) + 0.5 * a * (t1 - t0) ** 2
+            v += a * (t1 - t0)
+        mean = v / h
+        worst = max(worst, abs(x - 0.5 * mean * h * h))
+    assert worst <= h * h * delta / 8 * (1 + 1e-12)
+    assert worst >= 0.9 * h * h * delta / 8  # the bound is reached, nearly
