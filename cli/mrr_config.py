@@ -371,11 +371,18 @@ def main(argv: list[str] | None = None) -> int:
             parser.print_help()
             return EXIT_BAD_INPUT
         from mrr_toolkit.errors import MRRError
+        from mrr_toolkit.interrupts import check, watching
         from mrr_toolkit.limits import using
 
         try:
-            with using(**_limits_of(args)):
-                return _COMMANDS[args.command](args)
+            with watching(), using(**_limits_of(args)):
+                try:
+                    code = _COMMANDS[args.command](args)
+                except Exception:
+                    check()  # what a swallowed Ctrl-C left broken is an interrupt
+                    raise
+                check()
+                return code
         except MRRError as exc:
             print(f"mrr-config {args.command}: error: {exc}", file=sys.stderr)
             return EXIT_BAD_INPUT

@@ -21,6 +21,7 @@ configuration (see :func:`worker_cache`) and reuses it for the next task on the 
 from __future__ import annotations
 
 import collections
+import contextlib
 import os
 from collections.abc import Callable, Iterable, Iterator
 
@@ -72,7 +73,13 @@ def _die_with_parent(parent: int) -> None:
 
 
 def _init_local_worker(parent, initializer, initargs) -> None:
+    import signal  # noqa: PLC0415
+
     _die_with_parent(parent)
+    # A Ctrl-C reaches the terminal's whole process group: only the parent acts on it (it
+    # ends the workers); a worker that took it too would die inside the pool's queues, and a
+    # second one could leave the parent waiting on them for good.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     if initializer is not None:
         initializer(*initargs)
@@ -134,11 +141,18 @@ class Executor:
     def close(self) -> None:
         """Release the workers (local processes end; a Dask cluster is left running)."""
 
+    def abort(self) -> None:
+        """Release the workers without waiting for the tasks in flight (an interrupt)."""
+        self.close()
+
     def __enter__(self) -> Executor:
         return self
 
-    def __exit__(self, *exc) -> None:
-        self.close()
+    def __exit__(self, kind, *exc) -> None:
+        if kind is not None and issubclass(kind, KeyboardInterrupt):
+            self.abort()
+        else:
+            self.close()
 
     def describe(self) -> str:
         """One phrase naming where the work runs, e.g. ``2 local processes``."""
@@ -179,6 +193,17 @@ class LocalExecutor(Executor):
 
     def close(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=True)
+
+    def abort(self) -> None:
+        """End the worker processes now (their tasks are lost), then the pool."""
+        processes = list(getattr(self._pool, "_processes", {}).values())
+        for proc in processes:
+            with contextlib.suppress(OSError, ValueError, AttributeError):
+                proc.terminate()
+        self._pool.shutdown(wait=False, cancel_futures=True)
+        for proc in processes:
+            with contextlib.suppress(OSError, ValueError, AttributeError, AssertionError):
+                proc.join(timeout=5)
 
     def describe(self) -> str:
         return f"{self.workers} local process{'es' if self.workers != 1 else ''}"

@@ -62,10 +62,17 @@ def explore_command(args) -> int:
                     result = explore(spec, folder, executor, fresh=args.fresh,
                                      progress=None if bar is None else bar.update_to,
                                      note=note)
+                except KeyboardInterrupt:
+                    executor.abort()  # the tasks in flight are not waited for
+                    raise
+                except BaseException:
+                    executor.close()
+                    raise
+                else:
+                    executor.close()
                 finally:
                     if bar is not None:
                         bar.close()
-                    executor.close()
                 files = output_files(result)
                 try:
                     outputs.put(slot, files)

@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .errors import OutputFileError
+from .interrupts import check as check_interrupt
 from .interrupts import signals_held
 
 STDOUT = "-"
@@ -234,9 +235,9 @@ class Outputs:
         slot = _Slot(option, given, real, folder, in_place, mode=mode,
                      owned=frozenset(owned))
         if not in_place:
-            if folder and st is not None and not _writable(real, st):
+            if folder and st is not None and not replaceable(real, st):
                 fail("the folder is not writable")
-            if not folder and st is not None and not _writable(real, st):
+            if not folder and st is not None and not replaceable(real, st):
                 fail("is read-only: refusing to replace it")
             base = real.name
             clean_stale_temporaries(parent, base)
@@ -282,7 +283,9 @@ class Outputs:
         slot.data = data
 
     def commit(self) -> None:
-        """Write every output: all temporaries first, then the renames in a row, then stdout."""
+        """Write every output: all temporaries first, then the renames in a row, then stdout.
+        A Ctrl-C that came before (even one a library swallowed) writes nothing."""
+        check_interrupt()
         umask = _umask()
         for s in self._slots:
             if s.data is None:
@@ -442,7 +445,7 @@ def write_atomic(path: Path | str, text: str) -> None:
     write_atomic_bytes(path, text.encode("utf-8"))
 
 
-def _writable(path: Path, st: os.stat_result) -> bool:
+def replaceable(path: Path, st: os.stat_result) -> bool:
     """Whether an existing output may be replaced: writable by this process, and not marked
     read-only by its mode (no write bit for anyone), which root's access check ignores."""
     return os.access(path, os.W_OK) and bool(st.st_mode & (stat.S_IWUSR | stat.S_IWGRP

@@ -44,3 +44,58 @@ def signals_held():
                 handler(signal.SIGINT, None)
             elif handler == signal.SIG_DFL:
                 raise KeyboardInterrupt
+
+
+_STATE = {"interrupted": False}
+
+
+def _on_sigint(_signum, _frame):
+    _STATE["interrupted"] = True
+    raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def watching():
+    """Within the block, a Ctrl-C is remembered as well as raised: a library that swallows the
+    KeyboardInterrupt (llvmlite's callbacks while numba compiles, trimesh's optional imports,
+    a weakref callback) cannot make the command run on as if nothing happened, since
+    :func:`check` (called before outputs are put in place, and when the command ends) raises
+    it again. Only where Python's own handler is in place (the main thread, SIGINT not
+    ignored); elsewhere the block runs as it is."""
+    import signal  # noqa: PLC0415
+    import threading  # noqa: PLC0415
+
+    if (threading.current_thread() is not threading.main_thread()
+            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):
+        yield
+        return
+    import sys  # noqa: PLC0415
+
+    previous_hook = sys.unraisablehook
+
+    def unraisable(info):  # a KeyboardInterrupt a callback could not raise: kept, not printed
+        if isinstance(info.exc_value, KeyboardInterrupt):
+            _STATE["interrupted"] = True
+        else:
+            previous_hook(info)
+
+    _STATE["interrupted"] = False
+    signal.signal(signal.SIGINT, _on_sigint)
+    sys.unraisablehook = unraisable
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        sys.unraisablehook = previous_hook
+        _STATE["interrupted"] = False
+
+
+def interrupted() -> bool:
+    """Whether a Ctrl-C came within :func:`watching` (even one that was swallowed)."""
+    return _STATE["interrupted"]
+
+
+def check() -> None:
+    """Raise KeyboardInterrupt if a Ctrl-C came within :func:`watching`."""
+    if _STATE["interrupted"]:
+        raise KeyboardInterrupt

@@ -169,3 +169,21 @@ def test_a_second_exploration_into_a_busy_folder_is_refused(tmp_path, spec):
     r = run_script(["explore", str(spec), "-o", str(out), "--workers", "1"], timeout=300)
     assert r.code == 0, r.err
     assert (out / "journal.csv").exists() and not (out / LOCK).exists()
+
+
+def test_a_read_only_journal_is_never_replaced(tmp_path, spec):
+    """A journal the user made read-only is refused in one line, and kept as it was."""
+    out = tmp_path / "run"
+    assert run_script(["explore", str(spec), "-o", str(out), "--workers", "1"],
+                      timeout=300).code == 0
+    journal = out / "journal.csv"
+    before = journal.read_bytes()
+    journal.chmod(0o444)
+    try:
+        for extra in ([], ["--fresh"]):
+            r = run_script(["explore", str(spec), "-o", str(out), "--workers", "1", *extra],
+                           timeout=300)
+            _one_line_refusal(r, "journal.csv", "read-only")
+            assert journal.read_bytes() == before
+    finally:
+        journal.chmod(0o644)

@@ -262,3 +262,35 @@ def test_a_read_only_output_is_never_replaced(tmp_path, kind):
         assert not [p for p in target.parent.iterdir() if p.name.startswith(".")]
     finally:
         target.chmod(0o644)
+
+
+def test_a_ctrl_c_a_library_swallows_still_stops_the_command_and_writes_nothing(tmp_path):
+    """llvmlite's callbacks (numba compiling on a cold cache) print and drop a
+    KeyboardInterrupt, and the command ran on, wrote its outputs and exited 0. A Ctrl-C is now
+    remembered as well as raised: the command stops with exit 130 and one line, nothing is
+    written. The Ctrl-C is sent from inside the certificate and swallowed there."""
+    import signal
+    import subprocess
+
+    out = tmp_path / "b.json"
+    script = tmp_path / "swallow.py"
+    script.write_text(
+        "import os, signal, sys\n"
+        "signal.signal(signal.SIGINT, signal.default_int_handler)\n"
+        "from mrr_toolkit import envelope\n"
+        "real = envelope.EnvelopeProblem.certify\n"
+        "def certify(self, loops):\n"
+        "    try:\n"
+        "        os.kill(os.getpid(), signal.SIGINT)\n"
+        "    except BaseException:  # as a ctypes callback does\n"
+        "        pass\n"
+        "    return real(self, loops)\n"
+        "envelope.EnvelopeProblem.certify = certify\n"
+        "from mrr_config import main\n"
+        f"sys.exit(main(['bounds', '--duration', '1', '--json', {str(out)!r}]))\n",
+        encoding="utf-8")
+    proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 128 + signal.SIGINT, proc.stderr
+    assert proc.stderr.strip().splitlines() == ["mrr-config bounds: interrupted"]
+    assert not out.exists() and not list(tmp_path.glob(".*mrr-tmp"))

@@ -21,7 +21,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 
 from ..errors import InputFileError, OutputFileError
-from ..files import clean_stale_temporaries
+from ..files import clean_stale_temporaries, replaceable
 from .evaluate import CandidateResult, csv_cells
 
 NAME = "journal.csv"
@@ -133,6 +133,11 @@ class Journal:
                 raise InputFileError(self.path, "is not a regular file, so not an exploration "
                                                 "journal: move it away or use another output "
                                                 "folder")
+            if self.path.is_symlink() or not replaceable(self.path, self.path.stat()):
+                raise OutputFileError(self.path, "is read-only or a symbolic link: the journal "
+                                                 "is rewritten in place of it, so it is not "
+                                                 "replaced; move it away or use another "
+                                                 "output folder")
             try:
                 with open(self.path, encoding="utf-8", errors="replace", newline="") as fh:
                     first = fh.readline(4096)
