@@ -99,3 +99,8 @@ def check() -> None:
     """Raise KeyboardInterrupt if a Ctrl-C came within :func:`watching`."""
     if _STATE["interrupted"]:
         raise KeyboardInterrupt
+
+
+def clear() -> None:
+    """Forget a Ctrl-C the command has acted on as its way to stop (the viewer's)."""
+    _STATE["interrupted"] = False

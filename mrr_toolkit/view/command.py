@@ -8,6 +8,7 @@ import time
 import webbrowser
 
 from ..files import Outputs
+from ..interrupts import clear as clear_interrupt
 from .axes import DEFAULT_EXAGGERATION
 from .playback import animate_run
 from .runfile import load_run
@@ -59,5 +60,6 @@ def view_command(config: str | None, catalog: str | None, run: str | None, expor
                 while True:
                     time.sleep(0.2)
             except KeyboardInterrupt:
+                clear_interrupt()  # the way to stop the viewer, not an interruption
                 print("viewer stopped")
     return 0
