@@ -410,13 +410,19 @@ class EnvelopeProblem:
             return 0.0
         return loop.rho_u / (loop.eps_u * self._loop_constants(i, loop, k)[2])
 
+    def _segment_loop(self, i: int, loop: JointLoop, seg: int) -> tuple:
+        """(k0, k1, beta, alpha, kappa, a, frac): joint i's segment ``seg`` and its loop's
+        constants (own-load split, u_u's slope, the reading's delay in whole and fractional
+        samples)."""
+        k0, k1 = self.segments[i][seg]
+        beta, alpha, _ = self._loop_constants(i, loop, k0)
+        a, frac = self._delay(i)
+        return k0, k1, beta, alpha, self._kappa(i, loop, k0), a, frac
+
     def kernels(self, i: int, loop: JointLoop, seg: int) -> tuple:
         """(disturbance kernels, initial-state kernels, smooth kernels) of joint i's segment
         ``seg`` (:func:`segment_kernels`)."""
-        k0, k1 = self.segments[i][seg]
-        beta, alpha, _ = self._loop_constants(i, loop, k0)
-        kappa = self._kappa(i, loop, k0)
-        a, frac = self._delay(i)
+        k0, k1, beta, alpha, kappa, a, frac = self._segment_loop(i, loop, seg)
         key = (i, seg, loop.lam, kappa, self.variant)
         if key not in self._kernel_cache:
             L = k1 - k0
@@ -436,10 +442,7 @@ class EnvelopeProblem:
         """|Responses| of joint i's segment ``seg`` to a unit error in e at a sample's start
         (the outputs of :func:`~mrr_toolkit.loop_kernels.respond`, truncated as the
         disturbance kernels are): what a position kick within a substep leaves."""
-        k0, k1 = self.segments[i][seg]
-        beta, alpha, _ = self._loop_constants(i, loop, k0)
-        kappa = self._kappa(i, loop, k0)
-        a, frac = self._delay(i)
+        k0, k1, beta, alpha, kappa, a, frac = self._segment_loop(i, loop, seg)
         key = ("kick", i, seg, loop.lam, kappa, self.variant)
         if key not in self._kernel_cache:
             L = k1 - k0
@@ -478,10 +481,7 @@ class EnvelopeProblem:
     def adverse_kernels(self, i: int, loop: JointLoop, seg: int) -> tuple:
         """:func:`signed_parts` of joint i's segment ``seg``, over the lags a reversal
         window can span (at most ``MAX_PULSE_WINDOW``)."""
-        k0, k1 = self.segments[i][seg]
-        beta, alpha, _ = self._loop_constants(i, loop, k0)
-        kappa = self._kappa(i, loop, k0)
-        a, frac = self._delay(i)
+        k0, k1, beta, alpha, kappa, a, frac = self._segment_loop(i, loop, seg)
         key = ("adverse", i, seg, loop.lam, kappa, self.variant)
         if key not in self._kernel_cache:
             self._kernel_cache[key] = signed_parts(
