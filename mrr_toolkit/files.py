@@ -330,6 +330,11 @@ class Outputs:
 
     def _replace(self, order) -> None:
         """The renames (and device writes) in a row; a failure discards the temporaries."""
+        for s in order:  # a file made read-only while the command ran: none is replaced
+            if not (s.in_place or s.folder) and not _still_replaceable(s.target):
+                self.discard()
+                raise OutputFileError(s.given, f"{s.option}: is read-only: refusing to "
+                                               "replace it")
         for s in order:
             try:
                 if s.in_place:
@@ -443,6 +448,14 @@ def _non_finite_as_null(value):
 def write_atomic(path: Path | str, text: str) -> None:
     """Write ``text`` (UTF-8) to one file by the rules of :class:`Outputs`."""
     write_atomic_bytes(path, text.encode("utf-8"))
+
+
+def _still_replaceable(path: Path) -> bool:
+    try:
+        st = os.stat(path)
+    except OSError:
+        return True  # gone, or never there: nothing to keep
+    return replaceable(path, st)
 
 
 def replaceable(path: Path, st: os.stat_result) -> bool:

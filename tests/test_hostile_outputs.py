@@ -294,3 +294,29 @@ def test_a_ctrl_c_a_library_swallows_still_stops_the_command_and_writes_nothing(
     assert proc.returncode == 128 + signal.SIGINT, proc.stderr
     assert proc.stderr.strip().splitlines() == ["mrr-config bounds: interrupted"]
     assert not out.exists() and not list(tmp_path.glob(".*mrr-tmp"))
+
+
+def test_a_file_made_read_only_while_the_command_runs_is_not_replaced(tmp_path):
+    """The mode is checked again at the renames: a file the user marks read-only after the
+    command declared it keeps its contents, and no other output of the command is put in
+    place either (all old or all new)."""
+    from mrr_toolkit.errors import OutputFileError
+    from mrr_toolkit.files import Outputs
+
+    a, b = tmp_path / "a.json", tmp_path / "b.json"
+    a.write_text("old a\n", encoding="utf-8")
+    b.write_text("old b\n", encoding="utf-8")
+    with Outputs() as out:
+        slot_a = out.file("--json", str(a), "JSON")
+        slot_b = out.file("--save", str(b), "run file")
+        b.chmod(0o444)  # while the command runs
+        try:
+            out.put(slot_a, "new a\n")
+            out.put(slot_b, "new b\n")
+            with pytest.raises(OutputFileError, match="read-only"):
+                out.commit()
+        finally:
+            b.chmod(0o644)
+    assert a.read_text(encoding="utf-8") == "old a\n"
+    assert b.read_text(encoding="utf-8") == "old b\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.json", "b.json"]
