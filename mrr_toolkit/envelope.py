@@ -913,7 +913,10 @@ class EnvelopeProblem:
         e_start = np.r_[e0, E[:-1, -1]]
         # s1 e over each sample, its start (the end of the sample before) included; no
         # claim outside the windows
-        e_adv = np.maximum(Eadv_e.max(axis=1), np.r_[e0, Eadv_e[:-1, -1]])
+        # (a window's first sample starts where the sample before ended: |e| there, in full)
+        start = np.where(np.r_[False, in_window[:-1]], np.r_[e0, Eadv_e[:-1, -1]],
+                         np.r_[e0, E[:-1, -1]])
+        e_adv = np.maximum(Eadv_e.max(axis=1), start)
         e_adv = np.where(in_window, e_adv, 0.0)
         name = self.robot.joint_names[i]
         return JointEnvelope(name, e_plant, np.maximum(E.max(axis=1), e_start),
