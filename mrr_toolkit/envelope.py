@@ -58,7 +58,7 @@ datasheet (friction varies with position no faster than its ``spatial_frequency`
   are placed at the window's worst samples (:func:`worst_pulses`);
   The premise's acceleration test is one-sided and sign-aware in the window's own pulses
   (they oppose the drive's sign, so the loop's later response to them is its kernel's positive
-  part, :func:`adverse_kernel`);
+  part, :func:`signed_parts`);
 * the robust and the adaptive terms as bounded inputs (their help is not credited): |u| <= sum
   rho w min(1, w |r|bound / eps), |v| <= sum w min(projection bound, k T sum |w| |r|bound);
   except u_u = -rho_f sat(r / eps), whose weight is 1: within its boundary layer it is exactly
@@ -711,7 +711,7 @@ class EnvelopeProblem:
         while the premises hold, every pulse y of the window opposes s1 (-s1 y in [0, P]: the
         model's old sign against the new or the static friction holding a drive of sign s1),
         so later samples feel them through the positive part of e_ddot's kernel alone
-        (:func:`adverse_kernel`), which is nearly 0 over a window (the loop first pushes
+        (:func:`signed_parts`), which is nearly 0 over a window (the loop first pushes
         back); every other input counts by its size. The first-exit argument of the fixed
         point covers the circularity: ``edd_adv`` is an assumed envelope like the others.
 

@@ -122,21 +122,14 @@ def segment_kernels(lam, beta, alpha, S, a, frac, L, T, with_init=True, kappa=0.
     return [cut(d) for d in dist], init, smooth
 
 
-def adverse_kernel(lam, beta, alpha, S, a, frac, L, T, kappa=0.0) -> np.ndarray:
-    """(L, S): per lag (samples) and output substep, the sum over the input substeps of the
-    *positive part* of e_ddot's signed response to a unit acceleration disturbance held for
-    one substep, lag 0 left out. A disturbance y with -s y in [0, P] in every substep moves
-    -s e_ddot at a later sample by at most this kernel's convolution with P (the sign-aware
-    bound of :meth:`EnvelopeProblem.pulse_counts`); within its own sample y moves e_ddot only
-    directly (the command is held), so lag 0 is that direct share alone."""
-    return signed_parts(lam, beta, alpha, S, a, frac, L, T, kappa)[0]
-
-
 def signed_parts(lam, beta, alpha, S, a, frac, L, T, kappa=0.0) -> tuple:
     """(pos_edd, neg_e), each (L, S) per lag and output substep, summed over the input
-    substeps: the positive part of e_ddot's signed response to a unit acceleration disturbance
-    held for one substep (lag 0 left out, :func:`adverse_kernel`), and the negative part of
-    e's (a disturbance y with -s y >= 0 can raise s e only through it)."""
+    substeps of the signed responses to a unit acceleration disturbance held for one substep:
+    the positive part of e_ddot's, lag 0 left out, and the negative part of e's. A disturbance
+    y with -s y in [0, P] in every substep moves -s e_ddot at a later sample by at most
+    pos_edd's convolution with P, and s e by at most neg_e's (the sign-aware bounds of
+    :meth:`EnvelopeProblem.pulse_counts`); within its own sample y moves e_ddot only directly
+    (the command is held), so lag 0 is that direct share alone."""
     zero = np.zeros(a + 2)
     pos, neg = np.zeros((L, S)), np.zeros((L, S))
     buf = buffers(L, S)

@@ -12,8 +12,7 @@ import pytest
 
 import mrr_toolkit as mrr
 from mrr_toolkit import envelope as E
-from mrr_toolkit.loop_kernels import (adverse_kernel, buffers, pulse_response, respond,
-                                      signed_parts)
+from mrr_toolkit.loop_kernels import buffers, pulse_response, respond, signed_parts
 from mrr_toolkit.verify import check_run, prepare
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "analysis"))
@@ -43,7 +42,7 @@ def test_pulses_of_one_sign_move_e_ddot_later_by_at_most_the_positive_part(param
     is the input itself (the command is held)."""
     lam, beta, alpha, S, a, frac, kappa = params
     T, Lw = 1e-3, 40
-    pos = adverse_kernel(lam, beta, alpha, S, a, frac, Lw, T, kappa)
+    pos, _ = signed_parts(lam, beta, alpha, S, a, frac, Lw, T, kappa)
     h = _signed(lam, beta, alpha, S, a, frac, Lw, T, kappa)
     rng = np.random.default_rng(11)
     P = rng.uniform(0.2, 2.0, Lw)
@@ -103,7 +102,7 @@ def test_the_positive_part_is_small_over_a_window_and_far_below_the_l1_norm():
     first tens of samples the positive part is zero, while the l1 norm of the same lags is
     of order one."""
     lam, T, S = 100.0, 1e-3, 2
-    pos = adverse_kernel(lam, 1.0, 0.0, S, 0, 0.0, 200, T, 0.0)
+    pos, _ = signed_parts(lam, 1.0, 0.0, S, 0, 0.0, 200, T, 0.0)
     h = _signed(lam, 1.0, 0.0, S, 0, 0.0, 200, T, 0.0)
     l1 = sum(np.abs(x) for x in h)
     l1[0] = 0.0
