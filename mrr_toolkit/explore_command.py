@@ -59,17 +59,10 @@ def explore_command(args) -> int:
         try:
             with folder_lock(real):  # held until the outputs are in place
                 try:
-                    result = explore(spec, folder, executor, fresh=args.fresh,
-                                     progress=None if bar is None else bar.update_to,
-                                     note=note)
-                except KeyboardInterrupt:
-                    executor.abort()  # the tasks in flight are not waited for
-                    raise
-                except BaseException:
-                    executor.close()
-                    raise
-                else:
-                    executor.close()
+                    with executor:  # released at the end; on a Ctrl-C ended, not waited for
+                        result = explore(spec, folder, executor, fresh=args.fresh,
+                                         progress=None if bar is None else bar.update_to,
+                                         note=note)
                 finally:
                     if bar is not None:
                         bar.close()

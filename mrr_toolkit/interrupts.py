@@ -4,7 +4,10 @@ A Ctrl-C (SIGINT) or SIGTERM that lands while outputs are renamed into place wou
 and some new; one that lands while a third-party package imports can be swallowed outright
 (trimesh, imported by :mod:`pinocchio.visualize`, wraps its optional imports in ``except
 BaseException``, so the KeyboardInterrupt becomes a stored exception and the command runs on).
-:func:`signals_held` records them and delivers them once the step is done.
+:func:`signals_held` records them and delivers them once the step is done. Where no step can be
+held (numba compiling: llvmlite's callbacks print and drop the KeyboardInterrupt), the command
+line runs its command within :func:`watching`, which remembers a Ctrl-C so that :func:`check`
+raises it again before any output is put in place and when the command ends.
 """
 
 from __future__ import annotations
