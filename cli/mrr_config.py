@@ -306,7 +306,7 @@ def _limits_of(args) -> dict:
     """The design limits the options raise (``--max-modules``, ``--max-steps``), checked."""
     from mrr_toolkit.errors import ConfigError  # noqa: PLC0415
 
-    changes = {}
+    changes = {"surface": "cli"}
     for option, name in (("--max-modules", "max_modules"), ("--max-steps", "max_steps")):
         value = getattr(args, name, None)
         if value is None:

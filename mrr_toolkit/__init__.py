@@ -32,6 +32,7 @@ _EXPORTS = {
     "Scenario": "scenario", "BoundsReport": "bounds", "derive_bounds": "bounds",
     "Verdict": "verify", "SimResult": "simulate",
     "MRRError": "errors", "ConfigError": "errors", "InputFileError": "errors",
+    "LimitError": "errors", "InfeasibleError": "errors",
 }
 
 __all__ = ["__version__", *_EXPORTS]
@@ -42,7 +43,7 @@ if TYPE_CHECKING:
     from .bounds import BoundsReport, derive_bounds
     from .config import RobotConfig
     from .coupling import CouplingTerms
-    from .errors import ConfigError, InputFileError, MRRError
+    from .errors import ConfigError, InfeasibleError, InputFileError, LimitError, MRRError
     from .model import RobotModel
     from .scenario import Scenario
     from .simulate import SimResult

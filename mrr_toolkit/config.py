@@ -201,7 +201,8 @@ def check_module_count(modules: int, joints: int, source, field: str) -> None:
         raise LimitError(source, field, f"{modules} modules",
                          f"at most {limit} modules (a design limit: with {joints} joint modules "
                          f"the bounds would take about {seconds:.3g} s and "
-                         f"{human_bytes(memory)}); raise it with --max-modules N")
+                         f"{human_bytes(memory)}); raise it with "
+                         f"{current().how_to_raise('max_modules')}")
 
 
 def _is_joint_type(catalog: Catalog, type_name) -> bool:

@@ -70,10 +70,26 @@ class Limits:
         max_modules: entries of a configuration's module list (``--max-modules``).
         max_steps: control samples of one simulation, duration [s] * rate [Hz]
             (``--max-steps``).
+        surface: who gives the values, ``"api"`` (Python calls) or ``"cli"`` (the command
+            line sets it): errors name the keyword argument or the option accordingly.
     """
 
     max_modules: int = 24
     max_steps: int = 500_000
+    surface: str = "api"
+
+    def how_to_raise(self, name: str) -> str:
+        """How to raise limit ``name`` (``"max_steps"``), in the caller's terms."""
+        if self.surface == "cli":
+            return f"--{name.replace('_', '-')} N"
+        return f"mrr_toolkit.limits.using({name}=N)"
+
+    def argument(self, name: str) -> str:
+        """How the caller spells argument ``name`` (``"target_error"``): ``--target-error``
+        on the command line, the keyword ``target_error`` in Python."""
+        if self.surface == "cli":
+            return f"--{name.replace('_', '-')}"
+        return name
 
 
 _current: contextvars.ContextVar[Limits] = contextvars.ContextVar("mrr_limits", default=Limits())

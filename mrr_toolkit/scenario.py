@@ -148,13 +148,16 @@ def parse_scenario(config: RobotConfig, overrides: Mapping | None = None) -> Sce
     """
     data = dict(config.scenario)
     overrides = {k: v for k, v in dict(overrides or {}).items() if v is not None}
+    spell = current().argument
+    surface = current().surface
     nested = {}
     for key in ("sensor", "friction"):
         if key in overrides:
             given = overrides.pop(key)
             base = data.get(key, {})
             data[key] = {**(dict(base) if isinstance(base, Mapping) else {}), **given}
-            nested.update({(key, k): _OPTION_NAMES.get((key, k), f"--{key}-{k}")
+            nested.update({(key, k): (_OPTION_NAMES.get((key, k), f"--{key}-{k}")
+                                      if surface == "cli" else f"overrides[{key!r}][{k!r}]")
                            for k in given})
     cli = overrides
     gains_cli = {k: cli.pop(k) for k in ("preset", "target_error") if k in cli}
@@ -162,7 +165,7 @@ def parse_scenario(config: RobotConfig, overrides: Mapping | None = None) -> Sce
 
     def origin(keys):
         if keys and keys[0] in cli:
-            return None, "--" + str(keys[0]).replace("_", "-")
+            return None, spell(str(keys[0]))
         if len(keys) >= 2 and tuple(keys[:2]) in nested:
             return None, nested[tuple(keys[:2])]
         return config.source, ".".join(["scenario", *map(str, keys)])
@@ -185,7 +188,7 @@ def parse_scenario(config: RobotConfig, overrides: Mapping | None = None) -> Sce
                          f"duration * rate = {steps:.4g} control samples at {rate:g} Hz: at most "
                          f"{limit} (a design limit: the run would need about "
                          f"{human_bytes(memory)}); shorten the run, lower the rate or raise the "
-                         f"limit with --max-steps N")
+                         f"limit with {current().how_to_raise('max_steps')}")
     substeps = f.number("substeps", 2, low=1, high=1000)
     if substeps != int(substeps):
         f.fail("substeps", substeps, "must be a whole number of plant steps per sample")
@@ -193,7 +196,8 @@ def parse_scenario(config: RobotConfig, overrides: Mapping | None = None) -> Sce
         raise LimitError(*origin(("substeps",)), int(substeps),
                          f"duration * rate * substeps = {steps * substeps:.4g} plant steps: at "
                          f"most {PLANT_STEPS_PER_SAMPLE_LIMIT} * the step limit {limit} (a design "
-                         f"limit on run time); use fewer substeps or raise --max-steps N")
+                         f"limit on run time); use fewer substeps or raise "
+                         f"{current().how_to_raise('max_steps')}")
     variant = f.string("variant", "paper")
     if variant not in VARIANTS:
         f.fail("variant", variant, f"expected one of {', '.join(VARIANTS)}")
@@ -207,20 +211,22 @@ def parse_scenario(config: RobotConfig, overrides: Mapping | None = None) -> Sce
         target = gains_cli["target_error"]
         if not (isinstance(target, (int, float)) and math.isfinite(target)
                 and 0 < target <= TARGET_ERROR_MAX):
-            raise ConfigError(None, "--target-error", target,
+            raise ConfigError(None, spell("target_error"), target,
                               f"must be a number > 0 and <= {TARGET_ERROR_MAX:g} rad")
     if target is not None:
         preset = "auto"
     if "preset" in gains_cli:
         preset = gains_cli["preset"]
         if preset == "paper" and "target_error" in gains_cli:
-            raise ConfigError(None, "--preset", "paper", "conflicts with --target-error (which "
-                                                        "designs auto gains): give one of them")
+            raise ConfigError(None, spell("preset"), "paper",
+                              f"conflicts with {spell('target_error')} (which designs auto "
+                              "gains): give one of them")
     if preset not in ("paper", "auto"):
         gf.fail("preset", preset, "expected 'paper' or 'auto'")
     if preset == "auto" and target is None:
         if "preset" in gains_cli:
-            raise ConfigError(None, "--preset", "auto", "needs --target-error E [rad]")
+            raise ConfigError(None, spell("preset"), "auto",
+                              f"needs {spell('target_error')} E [rad]")
         gf.fail("target_error", None, "the auto preset needs target_error [rad]")
 
     traj_raw = f.raw("trajectory", {})

@@ -132,6 +132,28 @@ def test_scenario_for_takes_keywords_and_refuses_a_field_given_twice():
     assert (s.duration, s.rate, s.seed) == (1.0, 500.0, 3)
 
 
+@pytest.mark.parametrize("kwargs, named", [
+    ({"target_error": 5.0}, "target_error = 5.0"),
+    ({"preset": "auto"}, "needs target_error E"),
+    ({"preset": "paper", "target_error": 1e-3}, "conflicts with target_error"),
+    ({"overrides": {"sensor": {"delay": -1.0}}}, "overrides['sensor']['delay']"),
+    ({"duration": 1e5}, "mrr_toolkit.limits.using(max_steps=N)"),
+])
+def test_api_errors_name_the_keyword_not_the_cli_option(kwargs, named):
+    with pytest.raises(mrr.ConfigError) as info:
+        mrr.scenario_for("paper_planar3", **kwargs)
+    assert named in str(info.value)
+    assert "--" not in str(info.value)
+
+
+def test_api_exports_its_error_classes():
+    assert issubclass(mrr.InfeasibleError, mrr.MRRError)
+    assert issubclass(mrr.LimitError, mrr.ConfigError)
+    with pytest.raises(mrr.InfeasibleError) as info:
+        mrr.bounds_for(mrr.scenario_for("paper_planar3", duration=0.5, target_error=1e-9))
+    assert info.value.smallest is None or info.value.smallest > 1e-9
+
+
 def test_bounds_print_as_the_cli_table(short, capsys):
     report = mrr.bounds_for(short)
     assert str(report) == format_bounds_table(report)

@@ -191,7 +191,7 @@ def _check_run(path: Path, data: dict) -> Run:
     n = names.size
     if n > current().max_modules:
         fail(f"key joint_names lists {n} joints: at most {current().max_modules} modules "
-             f"(raise it with --max-modules N)")
+             f"(raise it with {current().how_to_raise('max_modules')})")
     arrays = {}
     for key in ("t", "q", "e", "envelope"):
         if key not in data:
