@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-
 from .errors import ConfigError, LimitError
 from .files import json_text
 from .limits import DRAWS_MAX
