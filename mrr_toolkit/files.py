@@ -239,6 +239,12 @@ class Outputs:
                 fail("the folder is not writable")
             if not folder and st is not None and not replaceable(real, st):
                 fail("is read-only: refusing to replace it")
+            try:  # a folder without write bits is read-only to root too
+                parent_ok = replaceable(parent, os.stat(parent))
+            except OSError as exc:
+                fail(f"folder {parent} cannot be inspected ({_reason(exc)})")
+            if not parent_ok:
+                fail(f"cannot write in folder {parent} (it is read-only)")
             base = real.name
             clean_stale_temporaries(parent, base)
             try:

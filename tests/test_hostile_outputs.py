@@ -264,6 +264,29 @@ def test_a_read_only_output_is_never_replaced(tmp_path, kind):
         target.chmod(0o644)
 
 
+@pytest.mark.parametrize("kind", ["file", "folder"])
+def test_nothing_is_written_into_a_read_only_folder(tmp_path, kind):
+    """A folder without write bits (mode 555) refuses a new output in one line, exit 2, also
+    for root, whose access check would allow it; nothing is left in it."""
+    from conftest import run_script
+
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    if kind == "file":
+        args = ["build", "paper_planar3", "-o", str(folder / "robot.urdf")]
+    else:
+        args = ["report", "--duration", "0.2", "-o", str(folder / "rep")]
+    folder.chmod(0o555)
+    try:
+        r = run_script(args)
+        assert r.code == 2, r.err
+        assert "read-only" in r.err or "cannot write" in r.err, r.err
+        assert len(r.err.strip().splitlines()) == 1
+        assert list(folder.iterdir()) == []
+    finally:
+        folder.chmod(0o755)
+
+
 def test_a_ctrl_c_a_library_swallows_still_stops_the_command_and_writes_nothing(tmp_path):
     """llvmlite's callbacks (numba compiling on a cold cache) print and drop a
     KeyboardInterrupt, and the command ran on, wrote its outputs and exited 0. A Ctrl-C is now
