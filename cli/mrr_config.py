@@ -16,7 +16,9 @@ from __future__ import annotations
 import argparse
 import errno
 import os
+import signal
 import sys
+import threading
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_UNCERTIFIED, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 _EXIT_OF_STATUS = {"pass": EXIT_OK, "fail": EXIT_FAILED, "not-certified": EXIT_UNCERTIFIED}
@@ -351,7 +353,20 @@ def _stdout_gone() -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run ``mrr-config`` with ``argv`` (default: ``sys.argv[1:]``); returns the exit code."""
+    """Run ``mrr-config`` with ``argv`` (default: ``sys.argv[1:]``); returns the exit code.
+
+    Run as the program (``argv`` None), a Ctrl-C after the command has ended is ignored: the
+    outputs are in place and the exit code says how it went, where the interpreter's teardown
+    (up to half a second with the numerical libraries loaded) would otherwise die by the
+    signal."""
+    try:
+        return _run(argv)
+    finally:
+        if argv is None and threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _run(argv: list[str] | None) -> int:
     given = list(sys.argv[1:] if argv is None else argv)
     command = next((a for a in given if not a.startswith("-")), "")  # until parsed
     if sys.stdout is None:  # started with standard output closed (`mrr-config ... >&-`)

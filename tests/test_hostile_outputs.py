@@ -287,6 +287,33 @@ def test_nothing_is_written_into_a_read_only_folder(tmp_path, kind):
         folder.chmod(0o755)
 
 
+def test_a_ctrl_c_after_the_command_ended_does_not_kill_the_teardown(tmp_path):
+    """Run as the program, a Ctrl-C that comes once the outputs are in place (the
+    interpreter's teardown takes up to half a second) leaves the exit code as the command set
+    it: the process is not killed by the signal. Called with an argv (a test, an embedding
+    program), main leaves the signal alone."""
+    import signal
+    import subprocess
+
+    out = tmp_path / "robot.urdf"
+    script = tmp_path / "late.py"
+    script.write_text(
+        "import os, signal, sys, time\n"
+        "from mrr_config import main\n"
+        "handler = signal.getsignal(signal.SIGINT)\n"
+        "main(['--version'])\n"
+        "assert signal.getsignal(signal.SIGINT) is handler\n"
+        f"sys.argv = ['mrr-config', 'build', 'paper_planar3', '-o', {str(out)!r}]\n"
+        "code = main()\n"
+        "os.kill(os.getpid(), signal.SIGINT)\n"
+        "time.sleep(0.2)\n"
+        "sys.exit(code)\n", encoding="utf-8")
+    proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0, (proc.returncode, proc.stderr)
+    assert out.read_text(encoding="utf-8").startswith("<?xml")
+
+
 def test_a_ctrl_c_a_library_swallows_still_stops_the_command_and_writes_nothing(tmp_path):
     """llvmlite's callbacks (numba compiling on a cold cache) print and drop a
     KeyboardInterrupt, and the command ran on, wrote its outputs and exited 0. A Ctrl-C is now
