@@ -397,16 +397,18 @@ def _derive(robot, reference, preset, target_error, rate, initial_error, p1, sen
             # smallest target it quotes is one this design meets.
             lam_c = lambda_ceiling(rate)
             chs, _ = channels_for(ref.qd_max + 2 * lam_c * abs(e0) + abs(ed0))
-            gains, closed = _design_on_envelope(problem, robot, i, chs, pairs, triples, M, rate,
-                                                target_error, variant, assumed)
+            gains, closed, reached = _design_on_envelope(problem, robot, i, chs, pairs,
+                                                         triples, M, rate, target_error,
+                                                         variant, assumed)
             if gains is None:
                 # A fixed point that closes at the ceiling but misses the target: the whole
                 # robot at the ceiling may still meet it (the joints below designed lower than
                 # the ceiling can leave this one more to reject); else say what the robot can
                 # reach. One that does not close there: no certificate at this rate.
-                ceiling = _ceiling_design(robot, reference, rate, variant, sensors,
-                                          sensor_models, initial_error, payload_change, p1,
-                                          problem) if closed else None
+                tried = _ceiling_bounds(robot, reference, rate, variant, sensors, sensor_models,
+                                        initial_error, payload_change, p1,
+                                        problem) if closed else None
+                ceiling = tried if tried is not None and tried.certified else None
                 if ceiling is not None and max(j.predicted_bound
                                                for j in ceiling.joints) <= target_error:
                     return dataclasses.replace(ceiling, preset="auto",
@@ -416,10 +418,17 @@ def _derive(robot, reference, preset, target_error, rate, initial_error, p1, sen
                     raise _unreachable(names[i], rate, target_error, reach)
                 # No lambda gives a certificate: the controller is designed as before (the
                 # ultimate bound), and the report says that no certificate covers it.
-                why = (f"{names[i]}: no certificate: no lambda up to "
-                       f"{lambda_ceiling(rate):g} 1/s closes the envelope's fixed point at "
-                       f"{rate:g} Hz; the gains are designed for the continuous-time "
-                       "ultimate bound")
+                lam_c = lambda_ceiling(rate)
+                if closed:
+                    whole = (tried.certificate.reasons[0] if tried is not None
+                             and tried.certificate.reasons else "the design fails")
+                    why = (f"{names[i]}: no certificate: its envelope closes at lambda = "
+                           f"{lam_c:g} 1/s but reaches {reached:.3g} rad, above the target "
+                           f"{target_error:g} rad; with every joint at that lambda, {whole}")
+                else:
+                    why = (f"{names[i]}: no certificate: no lambda up to {lam_c:g} 1/s closes "
+                           f"the envelope's fixed point at {rate:g} Hz")
+                why += "; the gains are designed for the continuous-time ultimate bound"
                 # Every joint's gains then come from its own continuous-time bound, as in the
                 # paper: none depends on the modules above it (the envelope does).
                 return derive_bounds(robot, reference, preset, target_error, rate,
@@ -532,9 +541,10 @@ _LAMBDA_FRACTIONS = np.geomspace(0.02, 1.0, 18)
 
 def _design_on_envelope(problem, robot, i, channels, pairs, triples, M, rate, target, variant,
                         assumed):
-    """(gains, closed): the least lambda (and its robust terms, :func:`gains_at_lambda`) whose
-    certified envelope keeps joint i within ``target`` [rad], given the joints below, or None
-    if none does; ``closed``: whether the envelope's fixed point closes at the lambda ceiling.
+    """(gains, closed, reached): the least lambda (and its robust terms,
+    :func:`gains_at_lambda`) whose certified envelope keeps joint i within ``target`` [rad],
+    given the joints below, or None if none does; ``closed``: whether the envelope's fixed
+    point closes at the lambda ceiling, ``reached`` [rad]: its largest value there.
     ``assumed`` receives the joint's envelope."""
     index = {name: k for k, name in enumerate(robot.joint_names)}
     view = _JointView(None, channels, pairs, triples)
@@ -565,7 +575,7 @@ def _design_on_envelope(problem, robot, i, channels, pairs, triples, M, rate, ta
         hi = next((idx for idx in range(top - 2, -1, -2)
                    if attempt(idx, MAX_PASSES // 2, target)[0]), None) if near else None
         if hi is None:
-            return None, closed
+            return None, closed, reached
     lo = -1
     while hi - lo > 1:
         mid = (lo + hi) // 2
@@ -576,7 +586,7 @@ def _design_on_envelope(problem, robot, i, channels, pairs, triples, M, rate, ta
     _, gains, trial, _, _ = tried[hi]
     for key in assumed:
         assumed[key][i] = trial[key][i]
-    return gains, True
+    return gains, True, reached
 
 
 class _JointView(NamedTuple):
@@ -588,17 +598,23 @@ class _JointView(NamedTuple):
     triples: tuple
 
 
-def _ceiling_design(robot, reference, rate, variant, sensors, sensor_models, initial_error,
+def _ceiling_bounds(robot, reference, rate, variant, sensors, sensor_models, initial_error,
                     payload_change, p1, problem):
-    """The certified bounds of the robot with every joint at the lambda ceiling, or None
-    when that has no certificate."""
+    """The bounds of the robot with every joint at the lambda ceiling, certified or not (its
+    certificate says why not), or None when they cannot be derived."""
     try:
-        best = derive_bounds(robot, reference, "auto-ceiling", None, rate, initial_error, p1,
+        return derive_bounds(robot, reference, "auto-ceiling", None, rate, initial_error, p1,
                              sensors, (problem.K - 1) / rate, problem.substeps, variant,
                              sensor_models, payload_change)
     except InfeasibleError:
         return None
-    return best if best.certified else None
+
+
+def _ceiling_design(*args):
+    """The certified bounds of the robot with every joint at the lambda ceiling (the
+    arguments of :func:`_ceiling_bounds`), or None when that has no certificate."""
+    best = _ceiling_bounds(*args)
+    return best if best is not None and best.certified else None
 
 
 def _quote(ceiling) -> float:

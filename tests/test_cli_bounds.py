@@ -103,6 +103,11 @@ def test_bounds_follow_the_scenario_that_verify_runs(tmp_path, capsys):
     capsys.readouterr()
     bounds, verdict = json.loads(b.read_text()), json.loads(v.read_text())
     assert bounds["preset"] == "auto" and bounds["target_error"] == 1e-3
+    # The reason says what failed: a joint's envelope that closes but misses the target is
+    # not called one that does not close.
+    reason = bounds["certificate"]["reasons"][0]
+    closes, misses = "its envelope closes at lambda", "above the target 0.001 rad"
+    assert (closes in reason and misses in reason) or "does not close" in reason, reason
     assert [j["predicted_bound"] for j in bounds["joints"]] == \
         [j["predicted_bound"] for j in verdict["joints"]]
 
