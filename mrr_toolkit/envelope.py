@@ -55,7 +55,10 @@ datasheet (friction varies with position no faster than its ``spatial_frequency`
   start at rest, and a joint at rest through a whole sample needs its held command within the
   static limit (:meth:`EnvelopeProblem.pulse_counts`): 2 plus the longest run of samples that
   pass that test. Otherwise the pulse counts in every sample of the window. Counted pulses
-  are placed at the window's worst samples (:func:`worst_pulses`);
+  are placed at the window's worst samples (:func:`worst_pulses`), and only the first zero's
+  can be the whole P: in the samples that start at rest qd_k = 0 exactly, so the model's sign
+  part (and the adaptive sign channels, whose regressor entries are 0 there) is 0, and the
+  true one is within the static limit f_c + f_s (high) while the joint is held or breaks away;
   The premise's acceleration test is one-sided and sign-aware in the window's own pulses
   (they oppose the drive's sign, so the loop's later response to them is its kernel's positive
   part, :func:`signed_parts`);
@@ -775,6 +778,11 @@ class EnvelopeProblem:
         K, S = self.K, self.substeps
         windows = _runs(P > 0)
         counts = self.pulse_counts(i, loop, A, windows, W, P, Fn, hat_extra)
+        # Of a window's counted pulses only the first zero's can be the whole P (the model's
+        # old sign against the truth); at rest (qd_k = 0) the model's sign part is 0 and the
+        # true one holds the joint within the static limit: P_rest (pulse_counts).
+        high = self.robot.modules[i].friction.high
+        P_rest = np.minimum(P, (high.f_c + high.f_s) / (loop.M + self.S0[:, i] / loop.gamma))
         in_window = P > 0
         every = np.zeros(K, bool)  # windows whose every sample holds a pulse: P joins W
         for (a, b), n_p in zip(windows, counts):
@@ -861,15 +869,23 @@ class EnvelopeProblem:
                              else np.array([dist[3][1]]) for q in range(5)]
                 if n_p < b - a:
                     span = k1 - lo
+                    rest = P_rest[lo:hi]
+
+                    def pulses(q, min_lag=0, span=span, rest=rest, n_p=n_p, lo=lo, hi=hi):
+                        """At most one pulse of P and n_p - 1 of P_rest, at the worst
+                        samples (pulse_counts: the first zero's sample, then at rest)."""
+                        return worst_pulses(P[lo:hi], heads[q], tails[q], n_p, span, min_lag,
+                                            rest=rest)
+
                     for q, x in enumerate((E, Ed, Ea, R, Dd)):
-                        add = worst_pulses(P[lo:hi], heads[q], tails[q], n_p, span)
+                        add = pulses(q)
                         if q == 3:
                             x[lo:k1] += add[:, 0]
                         else:
                             x[lo:k1] += add
                         if q == 0:
                             own_e[(a, b)] = add[:hi - lo]
-                    own = worst_pulses(P[lo:hi], heads[2], tails[2], n_p, span, min_lag=1)
+                    own = pulses(2, min_lag=1)
                     Enf[lo:k1] += own
                     own = own[:hi - lo]
                 elif b - a <= MAX_PULSE_WINDOW:  # the window's pulses are in W: their share

@@ -160,11 +160,22 @@ def stack_heads(kernels) -> np.ndarray:
 
 
 def worst_pulses(P: np.ndarray, heads: np.ndarray, tails: np.ndarray, n_p: int, span: int,
-                 min_lag: int = 0) -> np.ndarray:
+                 min_lag: int = 0, rest: np.ndarray | None = None) -> np.ndarray:
     """(span, C) bound on the response to at most ``n_p`` pulses, one sample each, at any of
     the window's samples j (magnitudes ``P`` (Lw,) [rad/s^2]): at every output sample t (from
     the window's first), the sum of the n_p largest P_j G(t - j) over j with t - j >=
-    ``min_lag``, G the kernel ``heads`` (H, C) [lags], ``tails`` (C,) beyond it."""
+    ``min_lag``, G the kernel ``heads`` (H, C) [lags], ``tails`` (C,) beyond it.
+
+    ``rest`` (Lw,) <= P: only one of the pulses can be as large as P, the others at most
+    ``rest``; then also the n_p largest rest_j G(t - j) plus the largest (P_j - rest_j)
+    G(t - j) (any such placement is n_p rest-sized pulses and one excess), and the smaller of
+    the two bounds holds."""
+    if rest is not None:
+        full = worst_pulses(P, heads, tails, n_p, span, min_lag)
+        if min(n_p, P.size) <= 1:
+            return full
+        return np.minimum(full, worst_pulses(rest, heads, tails, n_p, span, min_lag)
+                          + worst_pulses(P - rest, heads, tails, 1, span, min_lag))
     Lw, (H, C) = P.size, heads.shape
     n_p = min(n_p, Lw)
     out = np.empty((span, C))

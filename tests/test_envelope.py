@@ -94,6 +94,62 @@ def test_worst_placement_of_pulses_is_the_brute_force_maximum(n_p, min_lag, chun
             np.testing.assert_allclose(got[t], best, rtol=1e-12, atol=1e-15)
 
 
+@pytest.mark.parametrize("n_p,min_lag", [(1, 0), (2, 0), (3, 1), (4, 0)])
+def test_one_full_pulse_and_the_rest_smaller_bounds_every_placement(n_p, min_lag):
+    """With ``rest``, one pulse may be P and the others at most rest: the bound holds every
+    placement of that kind by brute force (which one is full included), is reached for a
+    single pulse, and is never above the bound with every pulse at P."""
+    import itertools
+
+    rng = np.random.default_rng(11)
+    Lw, H, C, span = 6, 9, 2, 14
+    P = rng.uniform(0.5, 2.0, Lw)
+    rest = P * rng.uniform(0.2, 1.0, Lw)
+    heads = rng.uniform(0.0, 1.0, (H, C))
+    tails = np.zeros(C)
+    got = worst_pulses(P, heads, tails, n_p, span, min_lag=min_lag, rest=rest)
+    full = worst_pulses(P, heads, tails, n_p, span, min_lag=min_lag)
+    assert np.all(got <= full + 1e-12)
+
+    def G(lag):
+        return heads[lag] if 0 <= lag < H else tails
+
+    for t in range(span):
+        best = np.zeros(C)
+        for js in itertools.combinations(range(Lw), n_p):
+            for big in js:
+                y = sum(((P[j] if j == big else rest[j]) * G(t - j) if t - j >= min_lag
+                         else np.zeros(C)) for j in js)
+                best = np.maximum(best, y)
+        assert np.all(got[t] >= best - 1e-12)
+        if n_p == 1:
+            np.testing.assert_allclose(got[t], best, rtol=1e-12, atol=1e-15)
+
+
+def test_at_rest_the_controller_applies_no_sign_friction():
+    """What the pulse bound takes of the controller: at qd = 0 its friction model's sign part
+    and the adaptive sign channels give nothing, whatever their parameters and states (so a
+    joint at rest feels only the true holding friction as that mismatch)."""
+    import dataclasses
+
+    from mrr_toolkit import controller as ctl
+    from mrr_toolkit.bounds import derive_bounds
+    from mrr_toolkit.commands import load_robot
+    from mrr_toolkit.model import RobotModel
+
+    robot = RobotModel.from_config(load_robot("paper_planar3"))
+    jb = derive_bounds(robot).joints[1]
+    torques = []
+    for f_c, f_s, states in ((0.0, 0.0, (0.0, 0.0, 0.0)), (5.0, 9.0, (0.3, -0.2, 0.1))):
+        params = ctl.module_params(robot.modules[1], jb)
+        scalars = params.scalars.copy()
+        scalars[ctl.S_FC], scalars[ctl.S_FS] = f_c, f_s
+        c = ctl.ModuleController(dataclasses.replace(params, scalars=scalars), 1e9)
+        c._state[1:4] = states
+        torques.append(c.step(0.01, 0.0, 3.0, 0.0, 0.2, 1.1, 1e-3))
+    assert torques[0] == pytest.approx(torques[1], rel=1e-12, abs=1e-12)
+
+
 def test_truncation_keeps_the_kernel_sum():
     g = np.exp(-np.arange(5000) / 50.0)
     head, tail = truncate(g)
