@@ -172,6 +172,12 @@ class Outputs:
             self._slots.append(slot)
             return slot
         real = Path(os.path.realpath(given))  # through symlinks (a dangling one: its target)
+        if _names_a_descriptor(given) and not (real.exists() and stat.S_ISCHR(
+                os.stat(real).st_mode)):
+            # /dev/stdout redirected to a file or pipe: replacing what it points at would
+            # lose the file's content (`>> log`) or fail; '-' writes to the stream itself.
+            fail("names a file descriptor that is redirected to a file or pipe: give '-' to "
+                 "write to standard output")
         parent = real.parent
         if not parent.exists():
             fail(f"folder {parent} does not exist")
@@ -214,6 +220,10 @@ class Outputs:
                     if inner != Path(rel) and not stat.S_ISDIR(m):
                         fail(f"{inner} in it is a file where the {what} keeps a folder: move "
                              "it away or give another folder")
+                    if inner != Path(rel) and not replaceable(real / inner,
+                                                              os.stat(real / inner)):
+                        fail(f"folder {inner} in it is read-only: the {what} writes there; "
+                             "make it writable or give another folder")
                     if inner == Path(rel) and not stat.S_ISREG(m):
                         fail(f"{inner} in it is not a regular file, and the {what} writes "
                              "one there: move it away or give another folder")
@@ -381,6 +391,15 @@ class Outputs:
 
     def __exit__(self, *exc) -> None:
         self.discard()
+
+
+def _names_a_descriptor(given: str) -> bool:
+    """Whether an output path names an open file descriptor (/dev/stdout, /dev/fd/1,
+    /proc/self/fd/1) rather than a file."""
+    parts = Path(os.path.normpath(given)).parts
+    return (parts[:2] == ("/", "dev") and (len(parts) == 3 and parts[2] in (
+        "stdout", "stderr", "stdin") or len(parts) == 4 and parts[2] == "fd")) or (
+        parts[:2] == ("/", "proc") and len(parts) == 5 and parts[3] == "fd")
 
 
 def _member_target(dest: Path) -> Path:

@@ -264,7 +264,7 @@ def test_a_read_only_output_is_never_replaced(tmp_path, kind):
         target.chmod(0o644)
 
 
-@pytest.mark.parametrize("kind", ["file", "folder"])
+@pytest.mark.parametrize("kind", ["file", "folder", "subfolder"])
 def test_nothing_is_written_into_a_read_only_folder(tmp_path, kind):
     """A folder without write bits (mode 555) refuses a new output in one line, exit 2, also
     for root, whose access check would allow it; nothing is left in it."""
@@ -274,8 +274,12 @@ def test_nothing_is_written_into_a_read_only_folder(tmp_path, kind):
     folder.mkdir()
     if kind == "file":
         args = ["build", "paper_planar3", "-o", str(folder / "robot.urdf")]
-    else:
+    elif kind == "folder":
         args = ["report", "--duration", "0.2", "-o", str(folder / "rep")]
+    else:  # the report's own figures folder, inside a writable report folder
+        folder = tmp_path / "rep" / "figures"
+        folder.mkdir(parents=True)
+        args = ["report", "--duration", "0.2", "-o", str(tmp_path / "rep")]
     folder.chmod(0o555)
     try:
         r = run_script(args)
@@ -285,6 +289,23 @@ def test_nothing_is_written_into_a_read_only_folder(tmp_path, kind):
         assert list(folder.iterdir()) == []
     finally:
         folder.chmod(0o755)
+
+
+def test_dev_stdout_redirected_to_a_file_is_refused_not_replaced(tmp_path):
+    """`--json /dev/stdout >> log` resolves to the log itself: replacing it would lose what
+    it held. Refused in one line naming '-'; the log keeps its content."""
+    import subprocess
+
+    from conftest import mrr_config_exe
+
+    log = tmp_path / "log.txt"
+    log.write_text("KEEP\n", encoding="utf-8")
+    with open(log, "a", encoding="utf-8") as out:
+        proc = subprocess.run([mrr_config_exe(), "build", "-o", "/dev/stdout"], stdout=out,
+                              stderr=subprocess.PIPE, text=True, timeout=60)
+    assert proc.returncode == 2, proc.stderr
+    assert "give '-'" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+    assert log.read_text(encoding="utf-8") == "KEEP\n"
 
 
 def test_a_ctrl_c_after_the_command_ended_does_not_kill_the_teardown(tmp_path):
