@@ -50,7 +50,13 @@ if TYPE_CHECKING:
     from .verify import Verdict
 
 
+#: Submodules reachable as attributes without importing them first (``mrr.limits.using``).
+_SUBMODULES = ("limits",)
+
+
 def __getattr__(name: str):
+    if name in _SUBMODULES:
+        return importlib.import_module(f".{name}", __name__)
     module = _EXPORTS.get(name)
     if module is None:
         raise AttributeError(f"module 'mrr_toolkit' has no attribute {name!r}")

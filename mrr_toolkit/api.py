@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import os
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Union
@@ -85,6 +86,25 @@ def robot_model(config: RobotLike | RobotModel = None,
     return RobotModel.from_config(load_robot(config, catalog))
 
 
+def _path(name: str, value, optional: bool = True):
+    """A path argument as a str (None stays None where ``optional``), else a ConfigError."""
+    if value is None and optional:
+        return None
+    if isinstance(value, (str, os.PathLike)):
+        return os.fspath(value)
+    raise ConfigError(None, name, type(value).__name__,
+                      "expected a path (str or pathlib.Path)" + (", or None" if optional else ""))
+
+
+def _config_name(value):
+    """A configuration argument of the commands that read it from a file: a built-in name or a
+    YAML path (a RobotConfig or a mapping cannot be written out for them)."""
+    if value is None or isinstance(value, (str, os.PathLike)):
+        return None if value is None else os.fspath(value)
+    raise ConfigError(None, "config", type(value).__name__,
+                      "expected a built-in robot name or a YAML path (this one reads the file)")
+
+
 def _plain(value):
     """A NumPy scalar as the Python number it holds (``np.int64(3)`` -> 3); else ``value``."""
     if isinstance(value, numbers.Number) and not isinstance(value, (bool, int, float)) \
@@ -144,6 +164,9 @@ def scenario_for(config: RobotLike = None, *, catalog: str | Path | None = None,
     given = {"duration": duration, "rate": rate, "substeps": substeps, "variant": variant,
              "preset": preset, "target_error": target_error, "seed": seed}
     given = {key: _plain(value) for key, value in given.items()}
+    if overrides is not None and not isinstance(overrides, Mapping):
+        raise ConfigError(None, "overrides", overrides,
+                          "expected a mapping of scenario fields, or None")
     for key, value in dict(overrides or {}).items():
         if given.get(key) is not None:
             raise ConfigError(None, f"overrides[{key!r}]", value,
@@ -236,8 +259,8 @@ def make_report(config: str | Path | None, out_dir: str | Path, *, samples: int 
     if duration is not None and not (isinstance(duration, (int, float))
                                      and math.isfinite(duration) and duration > 0):
         raise ConfigError(None, "duration", duration, "a number > 0 [s], or None")
-    return report_command(None if config is None else str(config),
-                          None if catalog is None else str(catalog), str(out_dir), samples,
+    return report_command(_config_name(config), _path("catalog", catalog),
+                          _path("out_dir", out_dir, optional=False), samples,
                           sensor_sweep, {} if duration is None else {"duration": duration})
 
 
@@ -249,8 +272,7 @@ def open_view(config: str | Path | None = None, *, run: str | Path | None = None
     offline) and return; otherwise serve until Ctrl-C. Returns 0."""
     from .view import view_command  # noqa: PLC0415
 
-    return view_command(None if config is None else str(config), None,
-                        None if run is None else str(run), None if html is None else str(html),
+    return view_command(_config_name(config), None, _path("run", run), _path("html", html),
                         not open_browser, port)
 
 
@@ -263,9 +285,9 @@ def export_robot(config: str | Path | None, fmt: str, path: str | Path,
 
     from .export_command import export_command  # noqa: PLC0415
 
-    args = argparse.Namespace(config=None if config is None else str(config), format=fmt,
-                              output=str(path), catalog=None if catalog is None else str(catalog),
-                              timestep=None)
+    args = argparse.Namespace(config=_config_name(config), format=fmt,
+                              output=_path("path", path, optional=False),
+                              catalog=_path("catalog", catalog), timestep=None)
     export_command(args)
     if fmt == "ros2_control":
         from .export_command import controllers_path_for  # noqa: PLC0415

@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -255,6 +256,38 @@ def _smallest_target(design, start: float) -> float | None:
     return float(f"{math.ceil(v / step - 1e-9) * step:.2g}")
 
 
+def _check_arguments(robot, preset, target_error, rate, duration, substeps, variant,
+                     initial_error) -> None:
+    """derive_bounds' arguments, checked (a ConfigError naming the argument)."""
+    def number(x):
+        return isinstance(x, numbers.Real) and not isinstance(x, bool) and math.isfinite(x)
+
+    if not isinstance(robot, RobotModel):
+        raise ConfigError(None, "robot", type(robot).__name__,
+                          "expected a RobotModel (mrr_toolkit.robot_model(config))")
+    if preset not in ("paper", "auto", "auto-ceiling"):
+        raise ConfigError(None, "preset", preset, "expected 'paper' or 'auto'")
+    if preset == "auto" and not (number(target_error) and target_error > 0):
+        raise ConfigError(None, "target_error", target_error,
+                          "the auto preset needs a number > 0 [rad]")
+    if not (number(rate) and rate > 0):
+        raise ConfigError(None, "rate", rate, "must be a number > 0 [Hz]")
+    if duration is not None and not (number(duration) and duration > 0):
+        raise ConfigError(None, "duration", duration, "must be a number > 0 [s], or None")
+    if isinstance(substeps, bool) or not isinstance(substeps, numbers.Integral) or substeps < 1:
+        raise ConfigError(None, "substeps", substeps, "must be a whole number >= 1")
+    if variant not in ("paper", "no-sensor", "pd"):
+        raise ConfigError(None, "variant", variant, "expected 'paper', 'no-sensor' or 'pd'")
+    if initial_error is not None:
+        try:
+            pairs = np.asarray(initial_error, dtype=float)
+        except (TypeError, ValueError):
+            pairs = None
+        if pairs is None or pairs.shape != (robot.n, 2) or not np.isfinite(pairs).all():
+            raise ConfigError(None, "initial_error", initial_error,
+                              f"expected {robot.n} finite pairs (e0 [rad], e_dot0 [rad/s])")
+
+
 def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
                   target_error: float | None = None, rate: float = 1000.0,
                   initial_error=None, p1: Property1 | None = None,
@@ -285,6 +318,8 @@ def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
             the robot runs with (default: the datasheet's, ripple of the reading).
         payload_change: ``(time [s], pinocchio.Inertia)`` added to the last link, as simulated.
     """
+    _check_arguments(robot, preset, target_error, rate, duration, substeps, variant,
+                     initial_error)
     args = (robot, reference, preset, target_error, rate, initial_error, p1, sensors, duration,
             substeps, variant, sensor_models, payload_change)
     try:

@@ -11,6 +11,7 @@ import sys
 from .catalog import JointModule, load_catalog
 from .config import RobotConfig, load_config
 from .errors import InputFileError
+from .limits import current
 from .resources import builtin_robots, resolve_config
 
 
@@ -21,8 +22,10 @@ def load_robot(config: str | None, catalog: str | None = None) -> RobotConfig:
         raise InputFileError(path, f"no such file, nor a built-in robot of that name; built-in "
                                    f"robots: {', '.join(builtin_robots())}")
     if path.suffix.lower() == ".urdf":
-        raise InputFileError(path, "is a URDF: this command needs the robot configuration (YAML) "
-                                   "it was built from; `mrr-config bounds` also reads URDFs")
+        also = ("`mrr-config bounds` also reads URDFs" if current().surface == "cli" else
+                "bounds_for takes a RobotModel of it as model=robot_model(urdf)")
+        raise InputFileError(path, "is a URDF: this needs the robot configuration (YAML) it "
+                                   f"was built from; {also}")
     return load_config(path, load_catalog(catalog) if catalog else None)
 
 
@@ -35,7 +38,7 @@ def build_command(config: str | None, catalog: str | None, output: str | None) -
     from .files import Outputs  # noqa: PLC0415
 
     with Outputs([resolve_config(config), catalog]) as outputs:
-        slot = outputs.file("-o", output, "URDF")
+        slot = outputs.file(current().spelled("-o", "path"), output, "URDF")
         srdf = None
         if output not in (None, "-"):
             beside = srdf_path_for(output)
@@ -43,7 +46,7 @@ def build_command(config: str | None, catalog: str | None, output: str | None) -
                 print(f"mrr-config build: note: {beside} exists and was not written by "
                       "mrr-config: left as it is (no SRDF written)", file=sys.stderr)
             else:
-                srdf = outputs.file("-o", str(beside), "SRDF")
+                srdf = outputs.file(current().spelled("-o", "path"), str(beside), "SRDF")
         robot = load_robot(config, catalog)
         text = build_urdf(robot)
         if slot is not None:

@@ -12,6 +12,7 @@ import json
 from pathlib import Path
 
 from .errors import ConfigError
+from .limits import current
 
 FORMATS = ("mjcf", "mjcf-armature", "urdf-armature", "ros2_control", "srdf")
 
@@ -42,7 +43,7 @@ def export_text(config_arg: str | None, fmt: str, catalog: str | None = None,
     from .commands import load_robot  # noqa: PLC0415
 
     if fmt not in FORMATS:
-        raise ConfigError(None, "--format", fmt, f"expected one of {', '.join(FORMATS)}")
+        raise ConfigError(None, current().spelled("--format", "fmt"), fmt, f"expected one of {', '.join(FORMATS)}")
     if timestep is not None and not (timestep > 0 and timestep < 1.0):
         raise ConfigError(None, "--timestep", timestep, "must be a number in (0, 1) s")
     if fmt in ("mjcf", "mjcf-armature"):
@@ -85,8 +86,9 @@ def export_command(args) -> int:
         raise ConfigError(None, "--output", "-", "ros2_control writes two files (the URDF and "
                                                  "its controllers YAML): give a file name")
     with Outputs([resolve_config(args.config), args.catalog]) as outputs:
-        main = outputs.file("-o", args.output, "export")
-        extra = (outputs.file("-o", str(controllers_path_for(args.output)), "controllers YAML")
+        main = outputs.file(current().spelled("-o", "path"), args.output, "export")
+        extra = (outputs.file(current().spelled("-o", "path"),
+                              str(controllers_path_for(args.output)), "controllers YAML")
                  if args.format == "ros2_control" else None)
         files = export_text(args.config, args.format, args.catalog, args.timestep)
         if to_stdout:

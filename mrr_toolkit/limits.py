@@ -23,6 +23,7 @@ from __future__ import annotations
 import contextlib
 import contextvars
 import math
+import numbers
 from collections.abc import Iterator
 from dataclasses import dataclass, replace
 
@@ -84,6 +85,11 @@ class Limits:
             return f"--{name.replace('_', '-')} N"
         return f"mrr_toolkit.limits.using({name}=N)"
 
+    def spelled(self, option: str, keyword: str) -> str:
+        """An input's name in the caller's terms: the command line's ``option`` (``-o``) or the
+        Python function's ``keyword`` (``path``)."""
+        return option if self.surface == "cli" else keyword
+
     def argument(self, name: str) -> str:
         """How the caller spells argument ``name`` (``"target_error"``): ``--target-error``
         on the command line, the keyword ``target_error`` in Python."""
@@ -102,7 +108,20 @@ def current() -> Limits:
 
 @contextlib.contextmanager
 def using(**changes) -> Iterator[Limits]:
-    """Run a block with some limits changed (``using(max_modules=40)``)."""
+    """Run a block with some limits changed (``using(max_modules=40)``): whole numbers from 1
+    to 1e12, ``surface`` ``"api"`` or ``"cli"``."""
+    from .errors import ConfigError  # noqa: PLC0415
+
+    for name, value in changes.items():
+        if name == "surface":
+            if value not in ("api", "cli"):
+                raise ConfigError(None, "surface", value, "expected 'api' or 'cli'")
+        elif name not in ("max_modules", "max_steps"):
+            raise ConfigError(None, name, value, "unknown limit; known: max_modules, max_steps")
+        elif (isinstance(value, bool) or not isinstance(value, numbers.Integral)
+              or not 1 <= value <= 10 ** 12):
+            raise ConfigError(None, name, value, "must be a whole number from 1 to 1e12")
+    changes = {k: (int(v) if k != "surface" else v) for k, v in changes.items()}
     token = _current.set(replace(_current.get(), **changes))
     try:
         yield _current.get()

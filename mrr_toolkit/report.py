@@ -44,6 +44,7 @@ from .catalog import Frame, JointModule, Kind, matrix_to_rpy, rpy_to_matrix
 from .config import ModuleInstance, RobotConfig
 from .errors import ConfigError, InputFileError, MRRError
 from .files import Outputs
+from .limits import current
 from .scenario import Scenario, load_scenario, parse_scenario
 from .verify import Verdict, prepare, verify
 
@@ -620,7 +621,7 @@ def write_report(report: Report, out_dir: Path | str, inputs=()) -> list[Path]:
     paths written.
     """
     with Outputs(inputs) as outputs:
-        slot = declare_report_dir(outputs, "-o", out_dir)
+        slot = declare_report_dir(outputs, current().spelled("-o", "out_dir"), out_dir)
         files = report_files(report)
         outputs.put(slot, files)
         outputs.commit()
@@ -645,7 +646,7 @@ def report_command(config: str | None, catalog: str | None, out_dir: str, sample
     own = outputs is None
     if own:
         outputs = Outputs([resolve_config(config), catalog])
-        slot = declare_report_dir(outputs, "-o", out_dir)
+        slot = declare_report_dir(outputs, current().spelled("-o", "out_dir"), out_dir)
     bar = None
     if sys.stderr.isatty() and not quiet:
         from tqdm import tqdm  # noqa: PLC0415

@@ -56,6 +56,10 @@ SENSOR_FIELDS = ("ripple", "nonlinearity", "delay", "noise", "resolution")
 PLANT_STEPS_PER_SAMPLE_LIMIT = 8
 #: The largest magnitude of a trajectory parameter (amplitude [rad], omega [rad/s], times [s]).
 TRAJECTORY_MAX = 1e4
+#: The scenario fields :func:`mrr_toolkit.api.scenario_for` takes as keywords (the others come
+#: in its ``overrides``).
+_API_KEYWORDS = frozenset({"duration", "rate", "substeps", "variant", "preset", "target_error",
+                           "seed"})
 _OPTION_NAMES = {("friction", "range_scale"): "--friction-scale",
                  ("sensor", "ripple_mode"): "--ripple-mode"}
 
@@ -143,8 +147,9 @@ def _trajectory(f: Fields) -> object:
 def parse_scenario(config: RobotConfig, overrides: Mapping | None = None) -> Scenario:
     """The scenario of ``config`` (its ``scenario:`` mapping) with ``overrides`` on top.
 
-    ``overrides`` uses the same field names (command-line values, already typed); their errors
-    name the command-line option.
+    ``overrides`` uses the same field names (command-line or keyword values, already typed);
+    their errors name the command-line option or the Python argument, as
+    :attr:`mrr_toolkit.limits.Limits.surface` says.
     """
     data = dict(config.scenario)
     overrides = {k: v for k, v in dict(overrides or {}).items() if v is not None}
@@ -154,6 +159,9 @@ def parse_scenario(config: RobotConfig, overrides: Mapping | None = None) -> Sce
     for key in ("sensor", "friction"):
         if key in overrides:
             given = overrides.pop(key)
+            if not isinstance(given, Mapping):
+                raise ConfigError(None, f"overrides[{key!r}]" if surface == "api" else key,
+                                  given, "expected a mapping of its fields")
             base = data.get(key, {})
             data[key] = {**(dict(base) if isinstance(base, Mapping) else {}), **given}
             nested.update({(key, k): (_OPTION_NAMES.get((key, k), f"--{key}-{k}")
@@ -165,7 +173,9 @@ def parse_scenario(config: RobotConfig, overrides: Mapping | None = None) -> Sce
 
     def origin(keys):
         if keys and keys[0] in cli:
-            return None, spell(str(keys[0]))
+            if surface == "cli" or keys[0] in _API_KEYWORDS:
+                return None, spell(str(keys[0]))
+            return None, "overrides" + "".join(f"[{k!r}]" for k in keys)
         if len(keys) >= 2 and tuple(keys[:2]) in nested:
             return None, nested[tuple(keys[:2])]
         return config.source, ".".join(["scenario", *map(str, keys)])
@@ -222,6 +232,8 @@ def parse_scenario(config: RobotConfig, overrides: Mapping | None = None) -> Sce
                               f"conflicts with {spell('target_error')} (which designs auto "
                               "gains): give one of them")
     if preset not in ("paper", "auto"):
+        if "preset" in gains_cli:
+            raise ConfigError(None, spell("preset"), preset, "expected 'paper' or 'auto'")
         gf.fail("preset", preset, "expected 'paper' or 'auto'")
     if preset == "auto" and target is None:
         if "preset" in gains_cli:

@@ -138,12 +138,45 @@ def test_scenario_for_takes_keywords_and_refuses_a_field_given_twice():
     ({"preset": "paper", "target_error": 1e-3}, "conflicts with target_error"),
     ({"overrides": {"sensor": {"delay": -1.0}}}, "overrides['sensor']['delay']"),
     ({"duration": 1e5}, "mrr_toolkit.limits.using(max_steps=N)"),
+    ({"preset": "foo"}, "preset = 'foo'"),
+    ({"overrides": {"gains": {"lambda": -1}}}, "overrides['gains']['lambda']"),
+    ({"overrides": {"trajectory": {"type": "foo"}}}, "overrides['trajectory']['type']"),
+    ({"overrides": {"sensor": 5}}, "overrides['sensor'] = 5"),
+    ({"overrides": 5}, "overrides = 5"),
 ])
 def test_api_errors_name_the_keyword_not_the_cli_option(kwargs, named):
     with pytest.raises(mrr.ConfigError) as info:
         mrr.scenario_for("paper_planar3", **kwargs)
     assert named in str(info.value)
     assert "--" not in str(info.value)
+
+
+def test_api_functions_check_their_arguments_and_name_them():
+    """Each API function refuses a wrong argument with a ConfigError naming its keyword (not
+    a command-line option), before anything is written; the limits it names can be raised
+    from the package as it is imported."""
+    model = mrr.robot_model("paper_planar3")
+    cases = [
+        (lambda: mrr.export_robot("paper_planar3", "foo", "x.xml"), "fmt = 'foo'"),
+        (lambda: mrr.export_robot("paper_planar3", "mjcf", 5), "path = 'int'"),
+        (lambda: mrr.open_view(html=7), "html = 'int'"),
+        (lambda: mrr.open_view(port=70000, html=None, open_browser=False), "port = 70000"),
+        (lambda: mrr.make_report(5, "rep"), "config = 'int'"),
+        (lambda: mrr.derive_bounds("paper_planar3"), "robot = 'str'"),
+        (lambda: mrr.derive_bounds(model, duration=-1.0), "duration = -1.0"),
+        (lambda: mrr.derive_bounds(model, substeps=0), "substeps = 0"),
+        (lambda: mrr.derive_bounds(model, variant="x"), "variant = 'x'"),
+        (lambda: mrr.derive_bounds(model, preset="auto", target_error=-1.0), "target_error"),
+    ]
+    for call, named in cases:
+        with pytest.raises(mrr.ConfigError) as info:
+            call()
+        assert named in str(info.value) and "--" not in str(info.value), str(info.value)
+    with pytest.raises(mrr.ConfigError, match="max_steps = nan"):
+        with mrr.limits.using(max_steps=float("nan")):
+            pass
+    with mrr.limits.using(max_steps=np.int64(7)) as limits:
+        assert limits.max_steps == 7
 
 
 def test_api_exports_its_error_classes():

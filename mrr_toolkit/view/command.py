@@ -9,6 +9,7 @@ import webbrowser
 
 from ..files import Outputs
 from ..interrupts import clear as clear_interrupt
+from ..limits import current
 from .axes import DEFAULT_EXAGGERATION
 from .playback import animate_run
 from .runfile import load_run
@@ -37,7 +38,7 @@ def view_command(config: str | None, catalog: str | None, run: str | None, expor
 
     check_port(port)
     with Outputs([resolve_config(config), catalog, run]) as outputs:
-        slot = outputs.file("--export", export, "HTML page")
+        slot = outputs.file(current().spelled("--export", "html"), export, "HTML page")
         config_obj = load_robot(config, catalog)
         recorded = load_run(run, config_obj) if run is not None else None
         robot = RobotModel.from_config(config_obj)

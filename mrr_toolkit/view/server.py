@@ -20,7 +20,7 @@ from pathlib import Path
 from ..cli_args import DEFAULT_PORT, HOST
 from ..errors import ConfigError, MRRError
 from ..files import write_atomic_bytes
-from ..limits import PORT_MAX, PORT_MIN
+from ..limits import PORT_MAX, PORT_MIN, current
 from .page import live_page, scene_commands, static_page
 
 PORT_TRIES = 100
@@ -292,5 +292,5 @@ def check_port(port: int | None) -> None:
     """Refuse a web port outside 0..65535 (0: any free port; ``None``: the first free one from
     the default)."""
     if port is not None and not PORT_MIN <= port <= PORT_MAX:
-        raise ConfigError(None, "--port", port, f"a TCP port is from {PORT_MIN} to {PORT_MAX}")
+        raise ConfigError(None, current().spelled("--port", "port"), port, f"a TCP port is from {PORT_MIN} to {PORT_MAX}")
 
