@@ -537,9 +537,9 @@ def _derive(robot, reference, preset, target_error, rate, initial_error, p1, sen
     cert = None
     if problem is not None and uncertified is not None:
         cert = Certificate((), False, 0, float(rate), substeps, (uncertified,))
+        # The reason is the certificate's (the table and JSON show it once), not each joint's.
         joints = [dataclasses.replace(jb, predicted_bound=math.inf,
-                                      ultimate_bound=jb.predicted_bound,
-                                      notes=jb.notes + (uncertified,)) for jb in joints]
+                                      ultimate_bound=jb.predicted_bound) for jb in joints]
     elif problem is not None:
         cert, joints = _certify(problem, robot, joints, variant)
         if preset == "auto" and cert.certified:
@@ -744,6 +744,5 @@ def _certify(problem, robot, joints, variant):
                                            accel_bound=acc, ultimate_bound=jb.predicted_bound))
         else:
             out.append(dataclasses.replace(jb, predicted_bound=math.inf,
-                                           ultimate_bound=jb.predicted_bound,
-                                           notes=jb.notes + cert.reasons))
+                                           ultimate_bound=jb.predicted_bound))
     return cert, out

@@ -90,6 +90,9 @@ A reversal the plant locates inside a step changes the acceleration within a sub
 position kick that leaves (at most h^2 / 8 times the jump) is added with the loop's response to
 it (:meth:`EnvelopeProblem._kicks`).
 
+Every envelope of e carries ``ROUNDOFF_ULPS`` eps (1 + |q_d|max) [rad] more: the resolution of
+the simulated e = q - q_d, so that a bound reached exactly does not fail on the last bit.
+
 Not covered: actuator saturation (a first command that certainly saturates refuses the
 certificate, :meth:`EnvelopeProblem.first_command_floor`; later saturation fails the run's
 check), and the second-order remainder of the sensor torque's sensitivities, evaluated along
@@ -121,6 +124,8 @@ MAX_PASSES = 40
 DIVERGED = 1.0
 #: Longest reversal window [samples] whose pulses are placed one by one (longer: every sample).
 MAX_PULSE_WINDOW = 256
+#: Allowance for the floating-point resolution of the simulated e, in units of eps (1 + |q_d|).
+ROUNDOFF_ULPS = 16.0
 #: The simulated sensor noise is a standard Gaussian clipped at this many sigmas.
 NOISE_SIGMAS = 3.0
 _NL_SLOPE = 1.5 * math.sqrt(3.0)  # max |N(x)| / |x| of the cubic nonlinearity, times nl FS
@@ -336,6 +341,11 @@ class EnvelopeProblem:
         qd = np.column_stack([x[1] for x in ev])
         qdd = np.column_stack([x[2] for x in ev])
         qdd_max = np.array([r.qdd_max for r in references])
+        # The simulated e = q - q_d is a difference of two numbers near |q_d|: its
+        # floating-point resolution, which the envelope allows for (negligible, but an
+        # envelope that is reached exactly must not fail on the last bit).
+        q_scale = np.max(np.abs(np.column_stack([x[0] for x in ev])), axis=0)
+        self.roundoff = ROUNDOFF_ULPS * np.finfo(float).eps * (1.0 + q_scale)
         self.jerk = jerk = np.array([r.jerk_max for r in references])
         slack = 0.5 * T * qdd_max
         self.qd_lo = np.minimum(qd[:-1], qd[1:]) - slack
@@ -925,7 +935,7 @@ class EnvelopeProblem:
                 Enf[k0:k1] += add[2]  # of unknown sign: the one-sided bounds take it whole
                 Eadv_e[k0:k1] += add[0]
                 Eadv[k0:k1] += np.where(in_window[k0:k1, None], add[2], 0.0)
-        e_plant = np.r_[e0, E.ravel()]
+        e_plant = np.r_[e0, E.ravel()] + self.roundoff[i]
         e_start = np.r_[e0, E[:-1, -1]]
         # s1 e over each sample, its start (the end of the sample before) included; no
         # claim outside the windows
@@ -935,7 +945,7 @@ class EnvelopeProblem:
         e_adv = np.maximum(Eadv_e.max(axis=1), start)
         e_adv = np.where(in_window, e_adv, 0.0)
         name = self.robot.joint_names[i]
-        return JointEnvelope(name, e_plant, np.maximum(E.max(axis=1), e_start),
+        return JointEnvelope(name, e_plant, np.maximum(E.max(axis=1), e_start) + self.roundoff[i],
                              Ed.max(axis=1), Ea.max(axis=1), R, Dd.max(axis=1), terms,
                              Eadv.max(axis=1), tuple(counts), e_adv, P.copy())
 

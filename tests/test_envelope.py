@@ -126,6 +126,24 @@ def test_one_full_pulse_and_the_rest_smaller_bounds_every_placement(n_p, min_lag
             np.testing.assert_allclose(got[t], best, rtol=1e-12, atol=1e-15)
 
 
+def test_the_envelope_allows_for_the_resolution_of_the_simulated_error():
+    """e = q - q_d is simulated as a difference of numbers near |q_d| (1 - cos(pi t / 3): up
+    to 2 rad): the envelope carries 16 eps (1 + |q_d|max) more, so that a bound the run
+    reaches exactly does not fail on the last bit; at t = 0 with no initial error it is
+    exactly that (|q_d| < 0.006 rad over the first 0.1 s)."""
+    from mrr_toolkit.bounds import derive_bounds
+    from mrr_toolkit.commands import load_robot
+    from mrr_toolkit.envelope import ROUNDOFF_ULPS
+    from mrr_toolkit.model import RobotModel
+
+    robot = RobotModel.from_config(load_robot("paper_planar3"))
+    cert = derive_bounds(robot, duration=0.1).certificate
+    allowance = ROUNDOFF_ULPS * np.finfo(float).eps
+    for env in cert.joints:
+        assert allowance < env.e_plant[0] < 1.006 * allowance
+        assert np.all(env.e_plant > allowance)
+
+
 def test_at_rest_the_controller_applies_no_sign_friction():
     """What the pulse bound takes of the controller: at qd = 0 its friction model's sign part
     and the adaptive sign channels give nothing, whatever their parameters and states (so a
