@@ -555,6 +555,21 @@ def _derive(robot, reference, preset, target_error, rate, initial_error, p1, sen
                     return dataclasses.replace(ceiling, preset="auto",
                                                target_error=target_error)
                 raise _unreachable(names[worst], rate, target_error, _quote(ceiling))
+        elif preset == "auto" and not any("saturat" in r or "full scale" in r or
+                                          "first command" in r for r in cert.reasons):
+            # Each joint's design closed with the joints below; together with the sensors of
+            # the joints above one may not. Every joint at the lambda ceiling may still do.
+            tried = _ceiling_bounds(robot, reference, rate, variant, sensors, sensor_models,
+                                    initial_error, payload_change, p1, problem)
+            if tried is not None and tried.certified and max(
+                    j.predicted_bound for j in tried.joints) <= target_error:
+                return dataclasses.replace(tried, preset="auto", target_error=target_error)
+            if tried is not None and tried.certificate is not None:
+                why = tuple(f"{r} (designed joint by joint, for the target {target_error:g} "
+                            "rad; with every joint at the lambda ceiling: "
+                            f"{'; '.join(tried.certificate.reasons) or 'a larger envelope'})"
+                            for r in cert.reasons)
+                cert = dataclasses.replace(cert, reasons=why)
     return BoundsReport(robot.name, tuple(joints), preset, target_error, float(rate), holds,
                         load, cert, variant)
 
