@@ -200,6 +200,7 @@ class Fields:
             raise ConfigError(src, field or "(top level)", data, "expected a mapping of fields")
         self.data = data
         self._read: set = set()
+        self._asked: set = set()  # keys looked for with has(): known, if not given
 
     # -------------------------------------------------------------------------------- plumbing
     def where(self, key=None) -> tuple:
@@ -226,6 +227,7 @@ class Fields:
         return keys[0]
 
     def has(self, key) -> bool:
+        self._asked.add(key)
         return key in self.data
 
     def raw(self, key, default=MISSING):
@@ -255,7 +257,7 @@ class Fields:
         """Reject every key that was not read: a typo, or a field this object does not have."""
         for key in self.data:
             if key not in self._read and key not in allowed_extra:
-                known = sorted(str(k) for k in self._read | set(allowed_extra))
+                known = sorted(str(k) for k in self._read | self._asked | set(allowed_extra))
                 self.fail(key, self.data[key], f"unknown field; known fields here: {', '.join(known)}")
 
     # ------------------------------------------------------------------------------- accessors
