@@ -318,6 +318,11 @@ def _parse_joint(name: str, description: str, f: Fields) -> JointModule:
         misalignment=rf.number("misalignment", 0.0, low=0, high=math.pi / 2, unit="rad"),
         misalignment_axis=_unit_vector(rf, "misalignment_axis", default=[1.0, 0.0, 0.0]),
     )
+    tilt = abs(float(np.dot(rotor.axis, rotor.misalignment_axis)))
+    if rotor.misalignment > 0 and tilt > 1.0 - 1e-9:
+        rf.fail("misalignment_axis", list(rotor.misalignment_axis),
+                "is parallel to the rotor axis: a tilt about it leaves the axis as it is, so the "
+                "misalignment would be none; give an axis normal to the rotor axis")
     rf.finish()
 
     gear = f.number("gear_ratio", low=1.0, high=GEAR_MAX, unit="-")

@@ -61,6 +61,20 @@ def test_j4_override_sets_the_rotor_misalignment(catalog):
     assert j4.datasheet.rotor.inertia == plain.rotor.inertia  # the rest is the catalog's
 
 
+def test_a_misalignment_about_the_rotor_axis_itself_is_refused(catalog):
+    """A tilt about the rotor axis leaves it as it is: the misalignment asked for would
+    silently be none. One line naming the field; normal to it is accepted."""
+    data = robot_data("spatial_arm6")
+    rotor = data["modules"][4]["overrides"]["rotor"]
+    rotor["misalignment_axis"] = [0.0, 0.0, -1.0]
+    with pytest.raises(ConfigError) as info:
+        parse(data, catalog, "arm.yaml")
+    assert info.value.field == "modules[4].overrides.rotor.misalignment_axis"
+    assert "parallel to the rotor axis" in str(info.value)
+    rotor["misalignment_axis"] = [0.0, 1.0, 0.0]
+    parse(data, catalog, "arm.yaml")
+
+
 def test_overrides_merge_key_by_key(catalog):
     data = robot_data("paper_planar3")
     data["modules"][2]["overrides"] = {"gear_ratio": 50, "rotor": {"inertia": 0.15}}
