@@ -213,6 +213,8 @@ def parse_scenario(config: RobotConfig, overrides: Mapping | None = None) -> Sce
         f.fail("variant", variant, f"expected one of {', '.join(VARIANTS)}")
     gf = f.sub("gains", {})
     preset = gf.string("preset", "paper")
+    if preset not in ("paper", "auto"):  # the file's own value, even where an option overrides
+        gf.fail("preset", preset, "expected 'paper' or 'auto'")
     target = gf.number("target_error", low=0, low_open=True, high=TARGET_ERROR_MAX, unit="rad") \
         if gf.has("target_error") and gf.raw("target_error") is not None else None
     gf.raw("target_error", None)
@@ -232,9 +234,7 @@ def parse_scenario(config: RobotConfig, overrides: Mapping | None = None) -> Sce
                               f"conflicts with {spell('target_error')} (which designs auto "
                               "gains): give one of them")
     if preset not in ("paper", "auto"):
-        if "preset" in gains_cli:
-            raise ConfigError(None, spell("preset"), preset, "expected 'paper' or 'auto'")
-        gf.fail("preset", preset, "expected 'paper' or 'auto'")
+        raise ConfigError(None, spell("preset"), preset, "expected 'paper' or 'auto'")
     if preset == "auto" and target is None:
         if "preset" in gains_cli:
             raise ConfigError(None, spell("preset"), "auto",

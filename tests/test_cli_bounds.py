@@ -147,3 +147,13 @@ def test_the_smallest_target_quoted_without_a_certificate_is_one_every_joint_mee
     quoted = re.search(r"every joint reaches at 1000 Hz is ([0-9.e-]+) rad", first.err).group(1)
     again = run_script(["bounds", "spatial_arm6", "--duration", "1", "--target-error", quoted])
     assert again.code == 3, again.err  # designed, and said to have no certificate
+
+
+def test_a_wrong_preset_in_the_file_is_refused_even_where_an_option_overrides_it(tmp_path):
+    """The file's own gains.preset is checked: an option given on top does not hide a typo in
+    the file (it was ignored without a word)."""
+    data = robot_data("paper_planar3")
+    data["scenario"] = {"gains": {"preset": "fast"}}
+    cfg = write_yaml(tmp_path / "typo.yaml", data)
+    _one_line_error(run_script(["bounds", str(cfg), "--preset", "paper", "--duration", "1"]),
+                    "scenario.gains.preset = 'fast'")
