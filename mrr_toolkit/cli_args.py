@@ -7,20 +7,29 @@ This module imports only the standard library, so that ``mrr-config --help`` and
 from __future__ import annotations
 
 import argparse
+import math
 
 HOST = "127.0.0.1"
 DEFAULT_PORT = 7000  # Meshcat's own default web port; the first free one from here is used
 
 
 def int_option(text: str) -> int:
-    """An integer option; refuses more than 30 digits before converting (no huge ints)."""
+    """An integer option; refuses more than 30 digits before converting (no huge ints). A whole
+    number in exponent form (``1e6``, as the limits' messages write them) is taken too."""
     text = text.strip()
     if len(text) > 30:
         raise argparse.ArgumentTypeError("not a plausible integer (more than 30 digits)")
     try:
         return int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"invalid integer: {text!r}") from None
+        pass
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if math.isfinite(value) and value == int(value) and "e" in text.lower():
+        return int(value)
+    raise argparse.ArgumentTypeError(f"invalid integer: {text!r}") from None
 
 
 #: Command-line options that override scenario fields, by (option dest, scenario key).

@@ -119,6 +119,8 @@ def test_a_robot_of_49_modules_is_refused_with_its_cost_unless_raised(cli, tmp_p
     (["verify", "--duration"], "expected one argument"),
     (["verify", "--substeps", "x"], "invalid"),
     (["build", "--max-modules", "0"], "--max-modules"),
+    (["build", "--max-modules", "2.5"], "invalid integer"),
+    (["build", "--max-modules", "1e13"], "--max-modules"),  # taken as 10^13: past the limit
 ])
 def test_bad_options_are_one_line(cli, tmp_path, monkeypatch, argv, needle):
     monkeypatch.chdir(tmp_path)
