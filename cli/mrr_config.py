@@ -352,6 +352,22 @@ def _stdout_gone() -> None:
         pass
 
 
+class _ClosedStream:
+    """Standard output when the program started with it closed, under ``-q``: nothing is
+    printed unless data was asked for there, and then the write fails as a closed one does."""
+
+    closed = True
+
+    def write(self, text: str) -> int:
+        raise OSError(errno.EBADF, "standard output is closed")
+
+    def flush(self) -> None:
+        pass
+
+    def isatty(self) -> bool:
+        return False
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run ``mrr-config`` with ``argv`` (default: ``sys.argv[1:]``); returns the exit code.
 
@@ -369,10 +385,13 @@ def main(argv: list[str] | None = None) -> int:
 def _run(argv: list[str] | None) -> int:
     given = list(sys.argv[1:] if argv is None else argv)
     command = next((a for a in given if not a.startswith("-")), "")  # until parsed
+    closed = (f"mrr-config {command}: error: standard output is closed; redirect it to a file "
+              "or /dev/null").replace("mrr-config :", "mrr-config:")
     if sys.stdout is None:  # started with standard output closed (`mrr-config ... >&-`)
-        print(f"mrr-config {command}: error: standard output is closed; redirect it to a file "
-              "or /dev/null".replace("mrr-config :", "mrr-config:"), file=sys.stderr)
-        return EXIT_BAD_INPUT
+        if not any(a in ("-q", "--quiet") for a in given) or argv is not None:
+            print(closed, file=sys.stderr)
+            return EXIT_BAD_INPUT
+        sys.stdout = _ClosedStream()  # quiet: only data asked for goes there, if any
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
@@ -411,6 +430,9 @@ def _run(argv: list[str] | None) -> int:
         _stdout_gone()
         return EXIT_OK
     except OSError as exc:
+        if exc.errno == errno.EBADF and isinstance(sys.stdout, _ClosedStream):
+            print(closed, file=sys.stderr)
+            return EXIT_BAD_INPUT
         if exc.errno != errno.ENOSPC:
             return _internal_error(command, exc)
         # The table or a message could not be printed: standard output's device is full.

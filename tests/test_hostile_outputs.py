@@ -181,6 +181,24 @@ def test_standard_output_closed_or_full_is_one_line(options):
         assert "internal error" not in proc.stderr
 
 
+def test_quiet_with_standard_output_closed_runs_when_nothing_goes_there(tmp_path):
+    """`-q` with standard output closed: a command that writes only its files runs (exit 0,
+    the file written); one that was asked for data there still says it is closed."""
+    import subprocess
+
+    from conftest import mrr_config_exe
+
+    out = tmp_path / "robot.urdf"
+    for args, code in ((["-q", "build", "-o", str(out)], 0), (["-q", "build"], 2)):
+        proc = subprocess.run([mrr_config_exe(), *args], stderr=subprocess.PIPE, text=True,
+                              timeout=120, close_fds=True, preexec_fn=lambda: os.close(1))
+        assert proc.returncode == code, proc.stderr
+        if code:
+            assert "standard output" in proc.stderr
+            assert len(proc.stderr.strip().splitlines()) == 1
+    assert out.read_text(encoding="utf-8").startswith("<?xml")
+
+
 def test_an_interrupt_during_the_renames_waits_until_they_are_done():
     """A Ctrl-C that lands while the outputs are renamed into place is delivered after the last
     rename: the outputs are all old or all new, never a mix."""
