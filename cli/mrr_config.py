@@ -296,7 +296,8 @@ def _cmd_export(args) -> int:
 def _cmd_view(args) -> int:
     from mrr_toolkit.view import view_command
 
-    return view_command(args.config, args.catalog, args.run, args.export, args.no_open, args.port)
+    return view_command(args.config, args.catalog, args.run, args.export, args.no_open, args.port,
+                        quiet=args.quiet)
 
 
 _COMMANDS = {"build": _cmd_build, "modules": _cmd_modules, "robots": _cmd_robots,

@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Union
 
 from .errors import ConfigError
+from .limits import DRAWS_MAX
 
 if TYPE_CHECKING:
     import numpy as np
@@ -103,6 +104,14 @@ def _config_name(value):
         return None if value is None else os.fspath(value)
     raise ConfigError(None, "config", type(value).__name__,
                       "expected a built-in robot name or a YAML path (this one reads the file)")
+
+
+def _finite(x) -> bool:
+    """A finite real number (an integer too large for a float is not)."""
+    try:
+        return math.isfinite(x)
+    except (OverflowError, TypeError):
+        return False
 
 
 def _plain(value):
@@ -215,7 +224,6 @@ def verify_scenario(what: Scenario | RobotLike = None, samples: int = 0, *,
         the bounds (``verdict.bounds``); ``verdict.status`` is ``pass``, ``fail`` or
         ``not-certified``.
     """
-    from .limits import DRAWS_MAX  # noqa: PLC0415
     from .scenario import Scenario  # noqa: PLC0415
     from .verify import verify as run_verify  # noqa: PLC0415
 
@@ -254,10 +262,10 @@ def make_report(config: str | Path | None, out_dir: str | Path, *, samples: int 
     from .report import report_command  # noqa: PLC0415
 
     samples, duration = _plain(samples), _plain(duration)
-    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 0:
-        raise ConfigError(None, "samples", samples, "a whole number >= 0")
+    if isinstance(samples, bool) or not isinstance(samples, int) or not 0 <= samples <= DRAWS_MAX:
+        raise ConfigError(None, "samples", samples, f"a whole number from 0 to {DRAWS_MAX}")
     if duration is not None and not (isinstance(duration, (int, float))
-                                     and math.isfinite(duration) and duration > 0):
+                                     and _finite(duration) and duration > 0):
         raise ConfigError(None, "duration", duration, "a number > 0 [s], or None")
     return report_command(_config_name(config), _path("catalog", catalog),
                           _path("out_dir", out_dir, optional=False), samples,
@@ -272,8 +280,10 @@ def open_view(config: str | Path | None = None, *, run: str | Path | None = None
     offline) and return; otherwise serve until Ctrl-C. Returns 0."""
     from .view import view_command  # noqa: PLC0415
 
+    if port is not None and (isinstance(port, bool) or not isinstance(port, numbers.Integral)):
+        raise ConfigError(None, "port", port, "a TCP port is a whole number from 0 to 65535")
     return view_command(_config_name(config), None, _path("run", run), _path("html", html),
-                        not open_browser, port)
+                        not open_browser, None if port is None else int(port), quiet=True)
 
 
 def export_robot(config: str | Path | None, fmt: str, path: str | Path,

@@ -260,32 +260,44 @@ def _check_arguments(robot, preset, target_error, rate, duration, substeps, vari
                      initial_error) -> None:
     """derive_bounds' arguments, checked (a ConfigError naming the argument)."""
     def number(x):
-        return isinstance(x, numbers.Real) and not isinstance(x, bool) and math.isfinite(x)
+        if not isinstance(x, numbers.Real) or isinstance(x, bool):
+            return False
+        try:
+            return math.isfinite(x)
+        except OverflowError:  # an int too large for a float
+            return False
+
+    def one_of(x, allowed):
+        return isinstance(x, str) and x in allowed
 
     if not isinstance(robot, RobotModel):
         raise ConfigError(None, "robot", type(robot).__name__,
                           "expected a RobotModel (mrr_toolkit.robot_model(config))")
-    if preset not in ("paper", "auto", "auto-ceiling"):
+    if not one_of(preset, ("paper", "auto", "auto-ceiling")):
         raise ConfigError(None, "preset", preset, "expected 'paper' or 'auto'")
-    if preset == "auto" and not (number(target_error) and target_error > 0):
+    if target_error is not None and not (number(target_error) and 0 < target_error <= 1e3):
         raise ConfigError(None, "target_error", target_error,
-                          "the auto preset needs a number > 0 [rad]")
-    if not (number(rate) and rate > 0):
-        raise ConfigError(None, "rate", rate, "must be a number > 0 [Hz]")
-    if duration is not None and not (number(duration) and duration > 0):
+                          "must be a number > 0 [rad], or None")
+    if preset == "auto" and target_error is None:
+        raise ConfigError(None, "target_error", target_error, "the auto preset needs it [rad]")
+    if not (number(rate) and 0 < rate <= 1e6):
+        raise ConfigError(None, "rate", rate, "must be a number > 0 and <= 1e6 [Hz]")
+    if duration is not None and not (number(duration) and 0 < duration <= 1e6):
         raise ConfigError(None, "duration", duration, "must be a number > 0 [s], or None")
     if isinstance(substeps, bool) or not isinstance(substeps, numbers.Integral) or substeps < 1:
         raise ConfigError(None, "substeps", substeps, "must be a whole number >= 1")
-    if variant not in ("paper", "no-sensor", "pd"):
+    if not one_of(variant, ("paper", "no-sensor", "pd")):
         raise ConfigError(None, "variant", variant, "expected 'paper', 'no-sensor' or 'pd'")
     if initial_error is not None:
         try:
             pairs = np.asarray(initial_error, dtype=float)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             pairs = None
-        if pairs is None or pairs.shape != (robot.n, 2) or not np.isfinite(pairs).all():
+        if pairs is None or pairs.shape != (robot.n, 2) or not np.isfinite(pairs).all() \
+                or np.abs(pairs).max(initial=0.0) > 1e3:
             raise ConfigError(None, "initial_error", initial_error,
-                              f"expected {robot.n} finite pairs (e0 [rad], e_dot0 [rad/s])")
+                              f"expected {robot.n} pairs (e0 [rad], e_dot0 [rad/s]), each "
+                              "finite and at most 1e3")
 
 
 def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
@@ -320,6 +332,10 @@ def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
     """
     _check_arguments(robot, preset, target_error, rate, duration, substeps, variant,
                      initial_error)
+    rate = float(rate)
+    duration = None if duration is None else float(duration)
+    target_error = None if target_error is None else float(target_error)
+    substeps = int(substeps)
     args = (robot, reference, preset, target_error, rate, initial_error, p1, sensors, duration,
             substeps, variant, sensor_models, payload_change)
     try:

@@ -35,12 +35,12 @@ def build_command(config: str | None, catalog: str | None, output: str | None) -
     collision exclusions) beside a URDF file as ``<stem>.srdf``."""
     from .assemble import build_urdf  # noqa: PLC0415
     from .export.srdf import srdf_path_for, srdf_text  # noqa: PLC0415
-    from .files import Outputs  # noqa: PLC0415
+    from .files import Outputs, is_stream  # noqa: PLC0415
 
     with Outputs([resolve_config(config), catalog]) as outputs:
         slot = outputs.file(current().spelled("-o", "path"), output, "URDF")
         srdf = None
-        if output not in (None, "-"):
+        if output is not None and not is_stream(output):  # nothing beside a stream
             beside = srdf_path_for(output)
             if _foreign(beside):
                 print(f"mrr-config build: note: {beside} exists and was not written by "

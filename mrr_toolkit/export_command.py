@@ -43,7 +43,8 @@ def export_text(config_arg: str | None, fmt: str, catalog: str | None = None,
     from .commands import load_robot  # noqa: PLC0415
 
     if fmt not in FORMATS:
-        raise ConfigError(None, current().spelled("--format", "fmt"), fmt, f"expected one of {', '.join(FORMATS)}")
+        raise ConfigError(None, current().spelled("--format", "fmt"), fmt,
+                          f"expected one of {', '.join(FORMATS)}")
     if timestep is not None and not (timestep > 0 and timestep < 1.0):
         raise ConfigError(None, "--timestep", timestep, "must be a number in (0, 1) s")
     if fmt in ("mjcf", "mjcf-armature"):
@@ -78,13 +79,14 @@ def export_command(args) -> int:
     """Run ``mrr-config export`` from parsed arguments; returns the exit code."""
     import sys  # noqa: PLC0415
 
-    from .files import Outputs  # noqa: PLC0415
+    from .files import Outputs, is_stream  # noqa: PLC0415
     from .resources import resolve_config  # noqa: PLC0415
 
     to_stdout = args.output == "-"
-    if to_stdout and args.format == "ros2_control":
-        raise ConfigError(None, "--output", "-", "ros2_control writes two files (the URDF and "
-                                                 "its controllers YAML): give a file name")
+    if is_stream(args.output) and args.format == "ros2_control":
+        raise ConfigError(None, current().spelled("-o", "path"), args.output,
+                          "ros2_control writes two files (the URDF and its controllers YAML): "
+                          "give a file name, not a stream")
     with Outputs([resolve_config(args.config), args.catalog]) as outputs:
         main = outputs.file(current().spelled("-o", "path"), args.output, "export")
         extra = (outputs.file(current().spelled("-o", "path"),

@@ -172,11 +172,12 @@ class Outputs:
             self._slots.append(slot)
             return slot
         real = Path(os.path.realpath(given))  # through symlinks (a dangling one: its target)
-        if _names_a_descriptor(given) and not (real.exists() and stat.S_ISCHR(
-                os.stat(real).st_mode)):
-            # /dev/stdout redirected to a file or pipe: replacing what it points at would
-            # lose the file's content (`>> log`) or fail; '-' writes to the stream itself.
-            fail("names a file descriptor that is redirected to a file or pipe: give '-' to "
+        if (_names_a_descriptor(given) or _names_a_descriptor(str(real.parent / "x"))
+                or _is_a_standard_stream(real)) and not is_stream(given):
+            # /dev/stdout redirected to a file or pipe (by any spelling, or a symlink):
+            # replacing what it points at would lose the file's content (`>> log`) or fail;
+            # '-' writes to the stream itself.
+            fail("names standard output or error, redirected to a file or pipe: give '-' to "
                  "write to standard output")
         parent = real.parent
         if not parent.exists():
@@ -393,10 +394,39 @@ class Outputs:
         self.discard()
 
 
+def is_stream(given: str | None) -> bool:
+    """Whether an output path is a stream rather than a file: '-' or a character device (a
+    terminal, /dev/null), where nothing can be put beside it."""
+    if given == STDOUT:
+        return True
+    try:
+        return given is not None and stat.S_ISCHR(os.stat(given).st_mode)
+    except (OSError, ValueError):
+        return False
+
+
+def _is_a_standard_stream(real: Path) -> bool:
+    """Whether ``real`` is the very file that standard output or error is redirected to."""
+    try:
+        st = os.stat(real)
+    except OSError:
+        return False
+    if not stat.S_ISREG(st.st_mode):
+        return False
+    for fd in (1, 2):
+        try:
+            fst = os.fstat(fd)
+        except OSError:
+            continue
+        if stat.S_ISREG(fst.st_mode) and (fst.st_dev, fst.st_ino) == (st.st_dev, st.st_ino):
+            return True
+    return False
+
+
 def _names_a_descriptor(given: str) -> bool:
     """Whether an output path names an open file descriptor (/dev/stdout, /dev/fd/1,
-    /proc/self/fd/1) rather than a file."""
-    parts = Path(os.path.normpath(given)).parts
+    /proc/self/fd/1, however spelt) rather than a file."""
+    parts = Path(os.path.abspath(given)).parts
     return (parts[:2] == ("/", "dev") and (len(parts) == 3 and parts[2] in (
         "stdout", "stderr", "stdin") or len(parts) == 4 and parts[2] == "fd")) or (
         parts[:2] == ("/", "proc") and len(parts) == 5 and parts[3] == "fd")

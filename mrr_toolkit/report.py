@@ -44,7 +44,7 @@ from .catalog import Frame, JointModule, Kind, matrix_to_rpy, rpy_to_matrix
 from .config import ModuleInstance, RobotConfig
 from .errors import ConfigError, InputFileError, MRRError
 from .files import Outputs
-from .limits import current
+from .limits import DRAWS_MAX, current
 from .scenario import Scenario, load_scenario, parse_scenario
 from .verify import Verdict, prepare, verify
 
@@ -476,8 +476,9 @@ def build_report(config_arg: str | None, catalog: str | None = None, samples: in
     ``executor`` (:class:`mrr_toolkit.executor.Executor`) runs the drawn samples and the sweep.
     """
     overrides = dict(overrides or {})
-    if not isinstance(samples, int) or samples < 0:
-        raise ConfigError(None, "--samples", samples, "must be a whole number >= 0")
+    if isinstance(samples, bool) or not isinstance(samples, int) or not 0 <= samples <= DRAWS_MAX:
+        raise ConfigError(None, current().spelled("--samples", "samples"), samples,
+                          f"must be a whole number from 0 to {DRAWS_MAX}")
     s = load_scenario(config_arg, overrides, catalog)
     weights = {"verify": 1.0 + 0.5 * samples, "sweep": 4.0 if sensor_sweep_on else 0.0,
                "reconfiguration": 1.5, "view": 1.0, "figures": 1.5}

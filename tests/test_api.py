@@ -167,6 +167,11 @@ def test_api_functions_check_their_arguments_and_name_them():
         (lambda: mrr.derive_bounds(model, substeps=0), "substeps = 0"),
         (lambda: mrr.derive_bounds(model, variant="x"), "variant = 'x'"),
         (lambda: mrr.derive_bounds(model, preset="auto", target_error=-1.0), "target_error"),
+        (lambda: mrr.derive_bounds(model, duration=10 ** 400), "duration"),
+        (lambda: mrr.derive_bounds(model, preset=np.array(["a", "b"])), "preset"),
+        (lambda: mrr.derive_bounds(model, initial_error=[[1e300, 0.0]] * 3), "initial_error"),
+        (lambda: mrr.make_report("paper_planar3", "rep", samples=10 ** 9), "samples"),
+        (lambda: mrr.open_view(html="v.html", port="7001"), "port"),
     ]
     for call, named in cases:
         with pytest.raises(mrr.ConfigError) as info:
@@ -177,6 +182,7 @@ def test_api_functions_check_their_arguments_and_name_them():
             pass
     with mrr.limits.using(max_steps=np.int64(7)) as limits:
         assert limits.max_steps == 7
+    assert mrr.derive_bounds(model, rate=np.int64(1000)).rate == 1000.0  # NumPy numbers too
 
 
 def test_api_exports_its_error_classes():

@@ -318,12 +318,19 @@ def test_dev_stdout_redirected_to_a_file_is_refused_not_replaced(tmp_path):
 
     log = tmp_path / "log.txt"
     log.write_text("KEEP\n", encoding="utf-8")
-    with open(log, "a", encoding="utf-8") as out:
-        proc = subprocess.run([mrr_config_exe(), "build", "-o", "/dev/stdout"], stdout=out,
-                              stderr=subprocess.PIPE, text=True, timeout=60)
-    assert proc.returncode == 2, proc.stderr
-    assert "give '-'" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
-    assert log.read_text(encoding="utf-8") == "KEEP\n"
+    (tmp_path / "out").symlink_to("/dev/stdout")
+    for spelling in ("/dev/stdout", "//dev/stdout", "/dev/./fd/1", "out"):  # any spelling
+        with open(log, "a", encoding="utf-8") as out:
+            proc = subprocess.run([mrr_config_exe(), "build", "-o", spelling], stdout=out,
+                                  stderr=subprocess.PIPE, text=True, timeout=60, cwd=tmp_path)
+        assert proc.returncode == 2, (spelling, proc.stderr)
+        assert "give '-'" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+        assert log.read_text(encoding="utf-8") == "KEEP\n"
+    # A stream has nothing beside it: no SRDF next to /dev/null.
+    proc = subprocess.run([mrr_config_exe(), "build", "-o", "/dev/null"], timeout=60,
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert not Path("/dev/null.srdf").exists()
 
 
 def test_a_ctrl_c_after_the_command_ended_does_not_kill_the_teardown(tmp_path):
@@ -331,7 +338,6 @@ def test_a_ctrl_c_after_the_command_ended_does_not_kill_the_teardown(tmp_path):
     interpreter's teardown takes up to half a second) leaves the exit code as the command set
     it: the process is not killed by the signal. Called with an argv (a test, an embedding
     program), main leaves the signal alone."""
-    import signal
     import subprocess
 
     out = tmp_path / "robot.urdf"

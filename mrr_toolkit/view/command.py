@@ -25,7 +25,7 @@ def _has_display() -> bool:
 
 def view_command(config: str | None, catalog: str | None, run: str | None, export: str | None,
                  no_open: bool, port: int | None,
-                 exaggeration: float = DEFAULT_EXAGGERATION) -> int:
+                 exaggeration: float = DEFAULT_EXAGGERATION, quiet: bool = False) -> int:
     """``mrr-config view``: show the robot (or play ``run``) in Meshcat.
 
     With ``export``, writes the self-contained page and returns. Otherwise prints the URL, opens a
@@ -50,7 +50,7 @@ def view_command(config: str | None, catalog: str | None, run: str | None, expor
             if slot is not None:
                 outputs.put(slot, vis.static_html())
                 outputs.commit()
-                if export != "-":
+                if export != "-" and not quiet:
                     print(f"wrote {export}")
                 return 0
             url = vis.url()
