@@ -22,7 +22,6 @@ notebooks, give the JSON of the command line with ``as_dict()`` and draw with ``
 
 from __future__ import annotations
 
-import math
 import numbers
 import os
 from collections.abc import Callable, Mapping
@@ -104,14 +103,6 @@ def _config_name(value):
         return None if value is None else os.fspath(value)
     raise ConfigError(None, "config", type(value).__name__,
                       "expected a built-in robot name or a YAML path (this one reads the file)")
-
-
-def _finite(x) -> bool:
-    """A finite real number (an integer too large for a float is not)."""
-    try:
-        return math.isfinite(x)
-    except (OverflowError, TypeError):
-        return False
 
 
 def _plain(value):
@@ -260,12 +251,13 @@ def make_report(config: str | Path | None, out_dir: str | Path, *, samples: int 
     (one self-contained page), report.md, report.json, view.html and figures/. Returns the
     verdict of its verification. ``config``: a built-in name or YAML path; ``duration`` [s]."""
     from .report import report_command  # noqa: PLC0415
+    from .schema import finite_float  # noqa: PLC0415
 
     samples, duration = _plain(samples), _plain(duration)
     if isinstance(samples, bool) or not isinstance(samples, int) or not 0 <= samples <= DRAWS_MAX:
         raise ConfigError(None, "samples", samples, f"a whole number from 0 to {DRAWS_MAX}")
     if duration is not None and not (isinstance(duration, (int, float))
-                                     and _finite(duration) and duration > 0):
+                                     and finite_float(duration) is not None and duration > 0):
         raise ConfigError(None, "duration", duration, "a number > 0 [s], or None")
     return report_command(_config_name(config), _path("catalog", catalog),
                           _path("out_dir", out_dir, optional=False), samples,

@@ -54,6 +54,7 @@ from .gains import robust_gain
 from .gains import lambda_ceiling, loop_gain_ceiling
 from .model import RobotModel
 from .property1 import Property1, property1
+from .schema import finite_float
 from .sensor_load import reference_sensor_load
 from .trajectory import CosineReference
 
@@ -260,12 +261,8 @@ def _check_arguments(robot, preset, target_error, rate, duration, substeps, vari
                      initial_error) -> None:
     """derive_bounds' arguments, checked (a ConfigError naming the argument)."""
     def number(x):
-        if not isinstance(x, numbers.Real) or isinstance(x, bool):
-            return False
-        try:
-            return math.isfinite(x)
-        except OverflowError:  # an int too large for a float
-            return False
+        return (isinstance(x, numbers.Real) and not isinstance(x, bool)
+                and finite_float(x) is not None)
 
     def one_of(x, allowed):
         return isinstance(x, str) and x in allowed

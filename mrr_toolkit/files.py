@@ -172,7 +172,7 @@ class Outputs:
             self._slots.append(slot)
             return slot
         real = Path(os.path.realpath(given))  # through symlinks (a dangling one: its target)
-        if (_names_a_descriptor(given) or _names_a_descriptor(str(real.parent / "x"))
+        if (_names_a_descriptor(given) or _names_a_descriptor(real)
                 or _is_a_standard_stream(real)) and not is_stream(given):
             # /dev/stdout redirected to a file or pipe (by any spelling, or a symlink):
             # replacing what it points at would lose the file's content (`>> log`) or fail;
@@ -423,9 +423,10 @@ def _is_a_standard_stream(real: Path) -> bool:
     return False
 
 
-def _names_a_descriptor(given: str) -> bool:
+def _names_a_descriptor(given) -> bool:
     """Whether an output path names an open file descriptor (/dev/stdout, /dev/fd/1,
-    /proc/self/fd/1, however spelt) rather than a file."""
+    /proc/self/fd/1, however spelt; resolved, a pipe's /proc/PID/fd/pipe:[N]) rather than a
+    file."""
     parts = Path(os.path.abspath(given)).parts
     return (parts[:2] == ("/", "dev") and (len(parts) == 3 and parts[2] in (
         "stdout", "stderr", "stdin") or len(parts) == 4 and parts[2] == "fd")) or (

@@ -274,7 +274,7 @@ class Fields:
         value = self.raw(key, default)
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             self.fail(key, value, f"expected a number{_unit(unit)}")
-        value = _finite(value)
+        value = finite_float(value)
         if value is None:
             self.fail(key, self.raw(key, default), "expected a finite number")
         if low is not None and (value <= low if low_open else value < low):
@@ -293,7 +293,7 @@ class Fields:
         if (not isinstance(value, (list, tuple)) or len(value) != n
                 or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value)):
             self.fail(key, value, f"expected a list of {n} numbers{_unit(unit)}")
-        numbers = [_finite(v) for v in value]
+        numbers = [finite_float(v) for v in value]
         if any(v is None for v in numbers):
             self.fail(key, value, "expected finite numbers")
         if any(abs(v) > limit for v in numbers):
@@ -310,7 +310,7 @@ class Fields:
         return lo, hi
 
 
-def _finite(value) -> float | None:
+def finite_float(value) -> float | None:
     """``value`` (an int or float) as a finite float, or ``None`` (NaN, infinite, an int too
     large for a float)."""
     try:
