@@ -81,9 +81,7 @@ class Limits:
 
     def how_to_raise(self, name: str) -> str:
         """How to raise limit ``name`` (``"max_steps"``), in the caller's terms."""
-        if self.surface == "cli":
-            return f"--{name.replace('_', '-')} N"
-        return f"mrr_toolkit.limits.using({name}=N)"
+        return self.spelled(f"{self.argument(name)} N", f"mrr_toolkit.limits.using({name}=N)")
 
     def spelled(self, option: str, keyword: str) -> str:
         """An input's name in the caller's terms: the command line's ``option`` (``-o``) or the
@@ -93,9 +91,7 @@ class Limits:
     def argument(self, name: str) -> str:
         """How the caller spells argument ``name`` (``"target_error"``): ``--target-error``
         on the command line, the keyword ``target_error`` in Python."""
-        if self.surface == "cli":
-            return f"--{name.replace('_', '-')}"
-        return name
+        return self.spelled(f"--{name.replace('_', '-')}", name)
 
 
 _current: contextvars.ContextVar[Limits] = contextvars.ContextVar("mrr_limits", default=Limits())
