@@ -13,6 +13,8 @@ pre-existing file as it was, and no temporary behind. The rules:
 * a character device (``/dev/null``, a terminal) is written in place, never replaced; a FIFO, a
   socket or a block device is refused (a FIFO would block the run until someone reads it);
 * a replaced file keeps its permission bits; a new one gets ``0666 & ~umask``;
+* an output folder is merged all or nothing: a member that cannot be replaced puts back every
+  member replaced before it;
 * temporaries are named ``.<name>.<pid>.<random>.mrr-tmp``; one left by a killed run (its process
   is gone) is removed by the next run that writes the same output.
 
@@ -364,11 +366,14 @@ class Outputs:
                     os.replace(s.tmp, s.target)
             except OSError as exc:
                 self.discard()
+                where, kept = s.given, ""
+                if s.folder and getattr(exc, "filename2", None):  # the member that failed
+                    where, kept = exc.filename2, "; nothing in the folder was replaced"
                 if exc.errno == errno.ENOSPC:
-                    raise OutputFileError(s.given, f"{s.option}: no space left on the "
-                                                   "device") from None
-                raise OutputFileError(s.given, f"{s.option}: cannot be written "
-                                               f"({_reason(exc)})") from None
+                    raise OutputFileError(where, f"{s.option}: no space left on the "
+                                                 f"device{kept}") from None
+                raise OutputFileError(where, f"{s.option}: cannot be written "
+                                             f"({_reason(exc)}){kept}") from None
 
     def discard(self) -> None:
         """Remove every temporary (the declared outputs are left as they were)."""
@@ -459,7 +464,11 @@ def _check_folder_members(s: _Slot) -> None:
 
 def _merge_folder(s: _Slot) -> None:
     """Put a staged folder in place: a new folder is the staging folder renamed; into an existing
-    one each file is moved, and owned files this run did not make are removed."""
+    one each file is moved, and owned files this run did not make are removed.
+
+    The merge is all or nothing: every member that exists is first kept under a second name (a
+    hard link, else a copy); a move that fails (a member made immutable, the disk full) puts
+    every member moved before it back as it was. A replaced member keeps its permission bits."""
     if not s.target.exists():
         try:
             os.rename(s.tmp, s.target)
@@ -467,21 +476,62 @@ def _merge_folder(s: _Slot) -> None:
             return
         except OSError:  # created meanwhile: merge
             pass
-    for rel in sorted(s.data):
-        link = s.target / rel
-        dest = _member_target(link)
-        dest.parent.mkdir(parents=True, exist_ok=True)
-        if dest != link:  # a symlink: its target is replaced, through a temporary beside it
-            fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.{os.getpid()}.", suffix=_TMP_SUFFIX,
-                                       dir=dest.parent)
-            os.close(fd)
-            shutil.copyfile(s.tmp / rel, tmp)
-            os.replace(tmp, dest)
-        else:
-            os.replace(s.tmp / rel, dest)
+    moves = []  # (staged file, destination, kept copy of the old one or None)
+    try:
+        for rel in sorted(s.data):
+            link = s.target / rel
+            dest = _member_target(link)
+            dest.parent.mkdir(parents=True, exist_ok=True)
+            staged = s.tmp / rel
+            if dest != link:  # a symlink: its target is replaced, from a copy beside it
+                fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.{os.getpid()}.",
+                                           suffix=_TMP_SUFFIX, dir=dest.parent)
+                os.close(fd)
+                shutil.copyfile(staged, tmp)
+                os.chmod(tmp, stat.S_IMODE(os.stat(staged).st_mode))
+                staged = Path(tmp)
+            moves.append((staged, dest, _keep(dest)))
+            if moves[-1][2] is not None:
+                os.chmod(staged, stat.S_IMODE(os.stat(dest).st_mode))
+        done = []
+        try:
+            for staged, dest, kept in moves:
+                os.replace(staged, dest)
+                done.append((dest, kept))
+        except OSError:
+            for dest, kept in reversed(done):  # back as it was
+                with contextlib.suppress(OSError):
+                    if kept is None:
+                        dest.unlink()
+                    else:
+                        os.replace(kept, dest)
+            raise
+    finally:
+        for staged, _, kept in moves:
+            for leftover in (staged, kept):
+                if leftover is not None and leftover.name.endswith(_TMP_SUFFIX):
+                    with contextlib.suppress(OSError):
+                        leftover.unlink()
     for rel in s.owned - set(s.data):
         with contextlib.suppress(FileNotFoundError, IsADirectoryError):
             (s.target / rel).unlink()
+
+
+def _keep(dest: Path) -> Path | None:
+    """A second name for an existing member, beside it (a hard link, else a copy), so that a
+    merge that fails later can put it back; None if there is no such member."""
+    if not dest.exists():
+        return None
+    fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.{os.getpid()}.kept.", suffix=_TMP_SUFFIX,
+                               dir=dest.parent)
+    os.close(fd)
+    kept = Path(tmp)
+    try:
+        os.unlink(kept)
+        os.link(dest, kept)
+    except OSError:
+        shutil.copy2(dest, kept)
+    return kept
 
 
 def json_text(data: dict) -> str:

@@ -415,3 +415,46 @@ def test_a_file_made_read_only_while_the_command_runs_is_not_replaced(tmp_path):
     assert a.read_text(encoding="utf-8") == "old a\n"
     assert b.read_text(encoding="utf-8") == "old b\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.json", "b.json"]
+
+
+def test_a_folder_merge_that_fails_midway_puts_every_member_back(tmp_path, monkeypatch):
+    """A member that cannot be replaced (made immutable, the disk full) after others were: the
+    members moved before it are put back as they were, contents and modes, and nothing is left
+    behind. A replaced member keeps its permission bits."""
+    from mrr_toolkit import files
+    from mrr_toolkit.errors import OutputFileError
+
+    folder = tmp_path / "rep"
+    folder.mkdir()
+    for name, mode in (("a.md", 0o600), ("b.md", 0o640), ("c.md", 0o644)):
+        (folder / name).write_text(f"old {name}\n", encoding="utf-8")
+        (folder / name).chmod(mode)
+    real_replace = os.replace
+
+    def failing(src, dst):
+        if Path(dst).name == "c.md":
+            raise PermissionError(1, "Operation not permitted")
+        real_replace(src, dst)
+
+    with files.Outputs() as out:
+        slot = out.folder("-o", str(folder), "report", owned={"a.md", "b.md", "c.md", "new.md"})
+        out.put(slot, {n: f"new {n}\n" for n in ("a.md", "b.md", "c.md", "new.md")})
+        monkeypatch.setattr(files.os, "replace", failing)
+        with pytest.raises(OutputFileError, match="cannot be written"):
+            out.commit()
+    monkeypatch.setattr(files.os, "replace", real_replace)
+    assert sorted(p.name for p in folder.iterdir()) == ["a.md", "b.md", "c.md"]
+    for name, mode in (("a.md", 0o600), ("b.md", 0o640), ("c.md", 0o644)):
+        assert (folder / name).read_text(encoding="utf-8") == f"old {name}\n"
+        assert (folder / name).stat().st_mode & 0o777 == mode
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+    with files.Outputs() as out:  # and when it succeeds, the modes stay
+        slot = out.folder("-o", str(folder), "report", owned={"a.md", "b.md", "new.md"})
+        out.put(slot, {n: f"new {n}\n" for n in ("a.md", "b.md", "new.md")})
+        out.commit()
+    assert (folder / "a.md").read_text(encoding="utf-8") == "new a.md\n"
+    assert (folder / "a.md").stat().st_mode & 0o777 == 0o600
+    assert (folder / "b.md").stat().st_mode & 0o777 == 0o640
+    assert (folder / "c.md").read_text(encoding="utf-8") == "old c.md\n"
+    assert not [p for p in folder.iterdir() if p.name.startswith(".")]
