@@ -58,6 +58,7 @@ def load_robot(config: RobotLike = None, catalog: str | Path | None = None) -> R
     from .catalog import load_catalog  # noqa: PLC0415
     from .config import RobotConfig, parse_config  # noqa: PLC0415
 
+    catalog = _path("catalog", catalog)
     if isinstance(config, RobotConfig):
         return config
     if isinstance(config, Mapping):
@@ -91,9 +92,22 @@ def _path(name: str, value, optional: bool = True):
     if value is None and optional:
         return None
     if isinstance(value, (str, os.PathLike)):
-        return os.fspath(value)
+        path = os.fspath(value)
+        if isinstance(path, str) and path:
+            return path
+        raise ConfigError(None, name, path, "expected a non-empty path (str or "
+                                                  "pathlib.Path)" + (", or None" if optional
+                                                                     else ""))
     raise ConfigError(None, name, type(value).__name__,
                       "expected a path (str or pathlib.Path)" + (", or None" if optional else ""))
+
+
+def _flag(name: str, value) -> None:
+    """A yes/no argument: True or False (a NumPy bool too), else a ConfigError."""
+    numpy_bool = getattr(value, "dtype", None) is not None and value.dtype.kind == "b" \
+        and getattr(value, "shape", None) == ()
+    if not (isinstance(value, bool) or numpy_bool):
+        raise ConfigError(None, name, value, "expected True or False")
 
 
 def _config_name(value):
@@ -254,6 +268,7 @@ def make_report(config: str | Path | None, out_dir: str | Path, *, samples: int 
     from .schema import finite_float  # noqa: PLC0415
 
     samples, duration = _plain(samples), _plain(duration)
+    _flag("sensor_sweep", sensor_sweep)
     if isinstance(samples, bool) or not isinstance(samples, int) or not 0 <= samples <= DRAWS_MAX:
         raise ConfigError(None, "samples", samples, f"a whole number from 0 to {DRAWS_MAX}")
     if duration is not None and not (isinstance(duration, (int, float))
@@ -272,6 +287,7 @@ def open_view(config: str | Path | None = None, *, run: str | Path | None = None
     offline) and return; otherwise serve until Ctrl-C. Returns 0."""
     from .view import view_command  # noqa: PLC0415
 
+    _flag("open_browser", open_browser)
     if port is not None and (isinstance(port, bool) or not isinstance(port, numbers.Integral)):
         raise ConfigError(None, "port", port, "a TCP port is a whole number from 0 to 65535")
     return view_command(_config_name(config), None, _path("run", run), _path("html", html),

@@ -40,12 +40,12 @@ def add_verify_arguments(p) -> None:
     p.add_argument("--json", default=None, metavar="FILE", help="write the verdict as JSON")
     p.add_argument("--save", default=None, metavar="RUN.npz",
                    help="save the nominal run (t, q, e, qd, q_d, tau, tau_s, tau_s_meas)")
-    p.add_argument("--samples", type=int, default=0, metavar="N",
+    p.add_argument("--samples", type=int_option, default=0, metavar="N",
                    help="also run N times with true friction drawn within the datasheet ranges "
                         "(seeded, over the cores); report the worst case")
     p.add_argument("--duration", type=float, default=None, metavar="S", help="[s]")
     p.add_argument("--rate", type=float, default=None, metavar="HZ", help="control rate [Hz]")
-    p.add_argument("--substeps", type=int, default=None, metavar="K",
+    p.add_argument("--substeps", type=int_option, default=None, metavar="K",
                    help="plant steps per control sample")
     p.add_argument("--variant", choices=("paper", "no-sensor", "pd"), default=None,
                    help="controller: paper (default), no-sensor (no tau_s feedback), pd")
@@ -62,7 +62,7 @@ def add_verify_arguments(p) -> None:
     p.add_argument("--friction-scale", type=float, default=None, metavar="X",
                    help="scale the true friction's variation around each datasheet range's "
                         "middle (1 = the datasheet; 3 = three times its range)")
-    p.add_argument("--seed", type=int, default=None)
+    p.add_argument("--seed", type=int_option, default=None)
     p.add_argument("--plant", choices=("pinocchio", "mujoco"), default="pinocchio",
                    help="the engine of the runs: pinocchio (the exact plant the certificate "
                         "models, default) or mujoco (the exported MJCF, a second engine: a "
@@ -73,7 +73,7 @@ def add_verify_arguments(p) -> None:
     add_scheduler_argument(p)
     p.add_argument("--view", action="store_true", help="open the Meshcat view of the run")
     p.add_argument("--no-open", action="store_true", help="with --view: print the URL only")
-    p.add_argument("--port", type=int, default=None, help="with --view: web port")
+    p.add_argument("--port", type=int_option, default=None, help="with --view: web port")
 
 
 def add_view_arguments(parser: argparse.ArgumentParser) -> None:
@@ -85,7 +85,7 @@ def add_view_arguments(parser: argparse.ArgumentParser) -> None:
                         help="write one self-contained HTML page (plays offline) and exit")
     parser.add_argument("--no-open", action="store_true",
                         help="do not open a web browser; just print the URL")
-    parser.add_argument("--port", type=int, default=None, metavar="P",
+    parser.add_argument("--port", type=int_option, default=None, metavar="P",
                         help=f"web port on {HOST} (default: first free from {DEFAULT_PORT})")
 
 

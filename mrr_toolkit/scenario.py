@@ -221,7 +221,8 @@ def parse_scenario(config: RobotConfig, overrides: Mapping | None = None) -> Sce
     gf.finish()
     if "target_error" in gains_cli:
         target = gains_cli["target_error"]
-        if not (isinstance(target, (int, float)) and math.isfinite(target)
+        if not (isinstance(target, (int, float)) and not isinstance(target, bool)
+                and math.isfinite(target)
                 and 0 < target <= TARGET_ERROR_MAX):
             raise ConfigError(None, spell("target_error"), target,
                               f"must be a number > 0 and <= {TARGET_ERROR_MAX:g} rad")

@@ -274,16 +274,16 @@ class Fields:
         value = self.raw(key, default)
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             self.fail(key, value, f"expected a number{_unit(unit)}")
-        value = finite_float(value)
+        raw, value = value, finite_float(value)  # messages show the value as given (10, not 10.0)
         if value is None:
-            self.fail(key, self.raw(key, default), "expected a finite number")
+            self.fail(key, raw, "expected a finite number")
         if low is not None and (value <= low if low_open else value < low):
             bound = f"> {low:g}" if low_open else f">= {low:g}"
-            self.fail(key, value, f"must be {bound}{_unit(unit)}")
+            self.fail(key, raw, f"must be {bound}{_unit(unit)}")
         if high is not None and value > high:
-            self.fail(key, value, f"must be <= {high:g}{_unit(unit)}")
+            self.fail(key, raw, f"must be <= {high:g}{_unit(unit)}")
         if abs(value) > NUMBER_MAX:
-            self.fail(key, value, f"must be within +-{NUMBER_MAX:g}{_unit(unit)}")
+            self.fail(key, raw, f"must be within +-{NUMBER_MAX:g}{_unit(unit)}")
         return value
 
     def vector(self, key, n: int = 3, default=MISSING, unit: str = "",

@@ -172,6 +172,12 @@ def test_api_functions_check_their_arguments_and_name_them():
         (lambda: mrr.derive_bounds(model, initial_error=[[1e300, 0.0]] * 3), "initial_error"),
         (lambda: mrr.make_report("paper_planar3", "rep", samples=10 ** 9), "samples"),
         (lambda: mrr.open_view(html="v.html", port="7001"), "port"),
+        (lambda: mrr.scenario_for(target_error=True), "target_error = True"),
+        (lambda: mrr.make_report(None, "rep", sensor_sweep="no"), "sensor_sweep = 'no'"),
+        (lambda: mrr.open_view(html="v.html", open_browser="no"), "open_browser = 'no'"),
+        (lambda: mrr.load_robot(None, catalog=""), "catalog = ''"),
+        (lambda: mrr.scenario_for(None, catalog=""), "catalog = ''"),
+        (lambda: mrr.make_report(None, ""), "out_dir = ''"),
     ]
     for call, named in cases:
         with pytest.raises(mrr.ConfigError) as info:
