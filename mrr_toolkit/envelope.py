@@ -118,6 +118,10 @@ from .sensor_load import SENSITIVITY_MARGIN, reference_sensor_profile
 SEGMENT_TOLERANCE = 0.03
 #: Inflation of the assumed envelopes over the computed ones in the fixed point.
 MARGIN = 0.05
+#: The same for the one-sided bounds that decide where a joint can stick (``edd_adv``,
+#: ``e_adv``): each is compared with a threshold, so its inflation moves a decision, not only
+#: the speed of the fixed point.
+ADVERSE_MARGIN = 0.01
 #: Passes of the fixed point before giving up.
 MAX_PASSES = 40
 #: An envelope beyond this [rad] certifies nothing (the simulation stops there as diverged).
@@ -414,14 +418,21 @@ class EnvelopeProblem:
         a, frac = self._delay(i)
         return a + 1.0 + frac
 
-    def _kappa(self, i: int, loop: JointLoop, k: int) -> float:
-        """Slope [1/s] of the robust term u_u = -rho_f sat(r / eps) per unit M + mu0 at
-        sample k: within its boundary layer (|r| <= eps) u_u is exactly -kappa r_k, a part of
-        the linear loop; what it differs by outside (|u_u + kappa r| = kappa (|r| - eps)) is
-        disturbance."""
-        if not (loop.robust and loop.rho_u > 0 and math.isfinite(loop.eps_u)):
+    def _kappa(self, i: int, loop: JointLoop, k: int, at_rest: bool = False) -> float:
+        """Slope [1/s] of the robust terms that are linear in r_k within their boundary layers,
+        per unit M + mu0 at sample k: u_u = -rho_f sat(r / eps), and the Coulomb channel's
+        -rho_1 Y_1 sat(Y_1 r / eps_p1) with Y_1 = sgn qd_k, which is -(rho_1 / eps_p1) r_k
+        whenever qd_k != 0 (Y_1^2 = 1). Within the layers they are exactly -kappa r_k, a part of
+        the linear loop; what they differ by (outside a layer kappa_n (|r| - eps_n), and the
+        Coulomb channel's kappa_1 |r| in a sample that starts at rest) is disturbance.
+        ``at_rest``: the slope of a joint at rest at t_k (u_u's alone: Y_1 = 0 there)."""
+        if not loop.robust:
             return 0.0
-        return loop.rho_u / (loop.eps_u * self._loop_constants(i, loop, k)[2])
+        slope = loop.rho_u / loop.eps_u if loop.rho_u > 0 and math.isfinite(loop.eps_u) else 0.0
+        rho_1, eps_1 = loop.robust_p[1]
+        if not at_rest and rho_1 > 0 and math.isfinite(eps_1):
+            slope += rho_1 / eps_1
+        return slope / self._loop_constants(i, loop, k)[2]
 
     def _segment_loop(self, i: int, loop: JointLoop, seg: int) -> tuple:
         """(k0, k1, beta, alpha, kappa, a, frac): joint i's segment ``seg`` and its loop's
@@ -503,11 +514,13 @@ class EnvelopeProblem:
         return self._kernel_cache[key]
 
     def disturbance(self, i: int, loop: JointLoop, A: dict) -> tuple:
-        """(W (K,), P (K,), Ybar (4, K), terms, F (K,), smooth, hat_extra) of joint i under the
+        """(W (K,), P (K,), Ybar (4, K), terms, F (K,), smooth, hat_extra, F_sign (K,)) of joint i
+        under the
         assumed envelopes ``A`` (``A["e"], A["ed"], A["edd"], A["r"]``...: (n, K) each)
         [rad/s^2]; F is the friction mismatch's share of W; smooth = (W_s, D0, D1, F_s): the
         smooth share of W, its increments (:meth:`_increments`) and its friction part;
-        hat_extra [N m]: the adaptive sign channels' share counted with the model's friction."""
+        hat_extra [N m]: the adaptive sign channels' share counted with the model's friction;
+        F_sign: the sign-dependent part of F (which W holds in every sample of a window)."""
         T, K = self.T, self.K
         sheet = self.robot.modules[i]
         Aed, Aedd, Ar = A["ed"][i], A["edd"][i], A["r"][i]
@@ -587,6 +600,9 @@ class EnvelopeProblem:
                 rho_n, eps_n = loop.robust_p[nn]
                 if rho_n > 0 and math.isfinite(eps_n):
                     U_n[nn] = rho_n * Ybar[nn] * np.minimum(1.0, Ybar[nn] * Ar / eps_n)
+            rho_1, eps_1 = loop.robust_p[1]
+            if rho_1 > 0 and math.isfinite(eps_1):  # its linear part is in the loop (_kappa)
+                U_n[1] = rho_1 / eps_1 * np.where(crosses, Ar, np.maximum(0.0, Ar - eps_1))
             for w, rho_c, eps_c in loop.robust_c:
                 if math.isfinite(eps_c):
                     U_c += rho_c * w * np.minimum(1.0, w * Ar / eps_c)
@@ -626,10 +642,10 @@ class EnvelopeProblem:
         sign = np.where(ok, Fs + U_n[1:].sum(axis=0) + V_n[1:].sum(axis=0), 0.0)
         W_s = (visc + sign + U_u + U_c + V_c) / Mt
         F_s = (Fv + np.where(ok, Fs, 0.0)) / Mt  # the friction mismatch's smooth share
-        D0, D1 = self._increments(i, loop, A, ok, Ybar, sign, Mt)
-        return W, P / Mt, Ybar, terms, F / Mt, (W_s, D0, D1, F_s), hat_extra
+        D0, D1 = self._increments(i, loop, A, ok, Ybar, sign, Mt, U_u, U_n[1])
+        return W, P / Mt, Ybar, terms, F / Mt, (W_s, D0, D1, F_s), hat_extra, Fs / Mt
 
-    def _increments(self, i, loop, A, ok, Ybar, sign, Mt) -> tuple:
+    def _increments(self, i, loop, A, ok, Ybar, sign, Mt, U_u, U_1) -> tuple:
         """(D0, D1) (K,) [rad/s^2]: bounds on the increments of the disturbance's smooth share
         W_s (:meth:`disturbance`), D0 into each sample's first substep (the controller's new
         command), D1 between its later substeps (the plant's motion alone).
@@ -646,15 +662,20 @@ class EnvelopeProblem:
         fr = self.robot.modules[i].friction
         Aed, Aedd, Ar = A["ed"][i], A["edd"][i], A["r"][i]
 
+        def before(x):  # the value of the sample before (along time, the last axis)
+            return np.concatenate([x[..., :1], x[..., :-1]], axis=-1)
+
         def two(x):  # max over this sample and the one before
-            return np.maximum(x, np.r_[x[:1], x[:-1]])
+            return np.maximum(x, before(x))
 
         v_abs = self.qd_abs[:, i] + Aed
         a_abs = self.qdd_abs[:, i] + Aedd
-        visc_dot, sign_dot, hat_b, hat_sign, y_slope = rate_bounds(fr, v_abs, a_abs)
+        visc_dot, sign_dot, hat_b, _, _ = rate_bounds(fr, v_abs, a_abs)
+        # the model's slopes between qd_{k-1} and qd_k: at the speeds of both samples
+        _, _, _, hat_sign, y_slope = rate_bounds(fr, two(v_abs), two(a_abs))
         dqd = T * two(a_abs)                       # |qd_k - qd_{k-1}|
         dr = T * two(Aedd + loop.lam * Aed)        # |r_k - r_{k-1}|
-        dY = y_slope[:, None] * dqd[None, :]
+        dY = y_slope * dqd[None, :]
         Yb, Ar2 = two(Ybar), two(Ar)
         channel = np.zeros((4, K))                 # per friction channel, per sample boundary
         if loop.robust:
@@ -663,14 +684,17 @@ class EnvelopeProblem:
                 if rho_n > 0 and math.isfinite(eps_n):
                     channel[nn] += rho_n * (dY[nn] + Yb[nn] * (dY[nn] * Ar2 + Yb[nn] * dr)
                                             / eps_n)
+            rho_1, eps_1 = loop.robust_p[1]
+            if rho_1 > 0 and math.isfinite(eps_1):  # its excess over the linear part only
+                channel[1] = np.minimum(rho_1 / eps_1 * dr, U_1 + before(U_1))
         if loop.adaptive:
             channel += loop.F_max[:, None] * dY + Yb ** 2 * loop.k * T * Ar2[None, :]
         step_v = two(visc_dot) * h + hat_b * dqd + channel[0]
         step_s = two(sign_dot) * h + hat_sign * dqd + channel[1:].sum(axis=0)
         step_rest = np.zeros(K)
         if loop.robust:
-            if loop.rho_u > 0 and math.isfinite(loop.eps_u):
-                step_rest += loop.rho_u / loop.eps_u * dr
+            if loop.rho_u > 0 and math.isfinite(loop.eps_u):  # its excess: 0 within the layer
+                step_rest += np.minimum(loop.rho_u / loop.eps_u * dr, U_u + before(U_u))
             for w, rho_c, eps_c in loop.robust_c:
                 if math.isfinite(eps_c):
                     step_rest += rho_c * w * w / eps_c * dr
@@ -703,12 +727,14 @@ class EnvelopeProblem:
         out[:b + 1] = whole[:b + 1]
         return out
 
-    def _segment_constants(self, i: int, loop: JointLoop) -> tuple:
-        """Per sample, the loop constants of its segment: (beta, alpha, M + mu0, kappa)."""
+    def _segment_constants(self, i: int, loop: JointLoop, at_rest: bool = False) -> tuple:
+        """Per sample, the loop constants of its segment: (beta, alpha, M + mu0, kappa)
+        (``at_rest``: kappa of a joint at rest, :meth:`_kappa`)."""
         out = np.empty((4, self.K))
         for k0, k1 in self.segments[i]:
             beta, alpha, Mt = self._loop_constants(i, loop, k0)
-            out[:, k0:k1] = np.array([beta, alpha, Mt, self._kappa(i, loop, k0)])[:, None]
+            out[:, k0:k1] = np.array([beta, alpha, Mt,
+                                      self._kappa(i, loop, k0, at_rest)])[:, None]
         return tuple(out)
 
     def pulse_counts(self, i: int, loop: JointLoop, A: dict, windows, W, P, Fn,
@@ -745,7 +771,7 @@ class EnvelopeProblem:
         holds one pulse (the velocity is monotone)."""
         spec = self.robot.modules[i].friction
         nom, lo, hi = spec.nominal, spec.low, spec.high
-        beta, alpha, Mt, kappa = self._segment_constants(i, loop)
+        beta, alpha, Mt, kappa = self._segment_constants(i, loop, at_rest=True)
         lam = loop.lam
         Aedd, Aed = A["edd"][i], A["ed"][i]
         vmax = np.maximum(np.abs(self.qd_lo[:, i] - Aed), np.abs(self.qd_hi[:, i] + Aed))
@@ -784,16 +810,21 @@ class EnvelopeProblem:
 
     def joint_pass(self, i: int, loop: JointLoop, A: dict) -> JointEnvelope:
         """Joint i's envelope under the assumed envelopes ``A`` of every joint."""
-        W, P, _, terms, Fn, (Ws, D0, D1, Fn_s), hat_extra = self.disturbance(i, loop, A)
+        W, P_full, _, terms, Fn, (Ws, D0, D1, Fn_s), hat_extra, F_sign = \
+            self.disturbance(i, loop, A)
         K, S = self.K, self.substeps
-        windows = _runs(P > 0)
-        counts = self.pulse_counts(i, loop, A, windows, W, P, Fn, hat_extra)
+        windows = _runs(P_full > 0)
+        counts = self.pulse_counts(i, loop, A, windows, W, P_full, Fn, hat_extra)
         # Of a window's counted pulses only the first zero's can be the whole P (the model's
         # old sign against the truth); at rest (qd_k = 0) the model's sign part is 0 and the
-        # true one holds the joint within the static limit: P_rest (pulse_counts).
+        # true one holds the joint within the static limit: P_rest (pulse_counts). Either is
+        # what the sign-dependent mismatch can reach in its sample in all, of which W already
+        # holds F_sign there: the pulses add only the excess.
         high = self.robot.modules[i].friction.high
-        P_rest = np.minimum(P, (high.f_c + high.f_s) / (loop.M + self.S0[:, i] / loop.gamma))
-        in_window = P > 0
+        P_rest = np.minimum(P_full, (high.f_c + high.f_s) / (loop.M + self.S0[:, i] / loop.gamma))
+        in_window = P_full > 0
+        P = np.where(in_window, np.maximum(P_full - F_sign, 0.0), 0.0)
+        P_rest = np.where(in_window, np.maximum(P_rest - F_sign, 0.0), 0.0)
         every = np.zeros(K, bool)  # windows whose every sample holds a pulse: P joins W
         for (a, b), n_p in zip(windows, counts):
             every[a:b] = n_p >= b - a
@@ -918,7 +949,7 @@ class EnvelopeProblem:
                                  + pulse_response(P[lo:hi], neg[:hi - lo]))
         # Kicks within substeps (a reversal located inside a plant step): their size in the
         # sample itself, then the loop's response from the next sample on.
-        kick = self._kicks(i, loop, A, P)
+        kick = self._kicks(i, loop, A, P_full)
         if np.any(kick > 0):
             for seg, (k0, k1) in enumerate(self.segments[i]):
                 if not np.any(kick[k0:k1] > 0):
@@ -947,7 +978,7 @@ class EnvelopeProblem:
         name = self.robot.joint_names[i]
         return JointEnvelope(name, e_plant, np.maximum(E.max(axis=1), e_start) + self.roundoff[i],
                              Ed.max(axis=1), Ea.max(axis=1), R, Dd.max(axis=1), terms,
-                             Eadv.max(axis=1), tuple(counts), e_adv, P.copy())
+                             Eadv.max(axis=1), tuple(counts), e_adv, P_full.copy())
 
     # ------------------------------------------------------------------ fixed points
     def zero_assumptions(self) -> dict:
@@ -967,7 +998,8 @@ class EnvelopeProblem:
     @staticmethod
     def _assume(env: JointEnvelope, A: dict, i: int) -> None:
         for key, val in EnvelopeProblem._fields(env):
-            A[key][i] = np.maximum(A[key][i], (1.0 + MARGIN) * val)
+            margin = ADVERSE_MARGIN if key in ("edd_adv", "e_adv") else MARGIN
+            A[key][i] = np.maximum(A[key][i], (1.0 + margin) * val)
 
     def settle_joint(self, i: int, loop: JointLoop, A: dict, passes: int = MAX_PASSES,
                      give_up: float = DIVERGED) -> tuple[JointEnvelope, bool]:

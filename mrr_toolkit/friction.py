@@ -127,7 +127,9 @@ def rate_bounds(spec: FrictionSpec, v_abs, a_abs):
     """Bounds on how fast friction and its model change, for the smooth part of the envelope.
 
     The true parameters and f_q vary with the joint's position no faster than ``omega_q =
-    spec.spatial_frequency`` [1/rad] times their half-range (rho_f for f_q).
+    spec.spatial_frequency`` [1/rad] times their half-range (rho_f for f_q). The Stribeck
+    slopes are taken at the speeds the joint can have (:func:`stribeck_slope`): near a reversal
+    they are small.
 
     Args:
         v_abs, a_abs: (K,) bounds on |qd| [rad/s] and |qdd| [rad/s^2] over each sample.
@@ -135,9 +137,10 @@ def rate_bounds(spec: FrictionSpec, v_abs, a_abs):
     Returns:
         (visc_dot, sign_dot, hat_b, hat_sign, y_slope): visc_dot (K,) bounds |d/dt (b qd +
         f_q)| [N m/s] (continuous through reversals); sign_dot (K,) bounds |d/dt sgn(qd) (f_c +
-        f_s exp(-f_tau qd^2))| on a same-sign stretch, for any parameters in the box; hat_b,
-        hat_sign [N m s/rad] bound the slopes of the nominal model's two parts in qd; y_slope
-        (4,) bounds |d Y_n / d qd| on a same-sign stretch (eq. 13; Y_2 = sgn is constant there).
+        f_s exp(-f_tau qd^2))| on a same-sign stretch, for any parameters in the box; hat_b
+        [N m s/rad] and hat_sign (K,) bound the slopes of the nominal model's two parts in qd
+        for |qd| <= v_abs; y_slope (4, K) bounds |d Y_n / d qd| there on a same-sign stretch
+        (eq. 13; Y_2 = sgn is constant there).
     """
     v_abs, a_abs = np.asarray(v_abs, float), np.asarray(a_abs, float)
     nom, lo, hi = spec.nominal, spec.low, spec.high
@@ -147,13 +150,24 @@ def rate_bounds(spec: FrictionSpec, v_abs, a_abs):
     tau_gain = (hi.f_s / (math.e * lo.f_tau) if lo.f_tau > 0
                 else hi.f_s * v_abs * v_abs)
     visc_dot = hi.b * a_abs + omega * (half[0] * v_abs + spec.rho_f) * v_abs
-    sign_dot = (_stribeck_slope(hi.f_s, hi.f_tau) * a_abs
+    sign_dot = (stribeck_slope(hi.f_s, hi.f_tau, v_abs) * a_abs
                 + omega * (half[1] + half[2] + half[3] * tau_gain) * v_abs)
-    vmax = float(np.max(v_abs, initial=0.0))
-    y4 = (nom.f_s * _Y4_SLOPE / math.sqrt(nom.f_tau) if nom.f_tau > 0
-          else 2.0 * nom.f_s * vmax)
-    y_slope = np.array([1.0, 0.0, math.sqrt(2.0 * max(nom.f_tau, 0.0) / math.e), y4])
-    return (visc_dot, sign_dot, abs(nom.b), _stribeck_slope(nom.f_s, nom.f_tau), y_slope)
+    # Y_3 = exp(-f_tau v^2) sgn v and Y_4 = -f_s v^2 exp(-f_tau v^2) sgn v: their slopes are
+    # 2 f_tau v exp(-f_tau v^2) and 2 f_s v |1 - f_tau v^2| exp(-f_tau v^2).
+    y3 = stribeck_slope(1.0, nom.f_tau, v_abs)
+    y4 = 2.0 * nom.f_s * v_abs
+    if nom.f_tau > 0:
+        y4 = np.minimum(y4, nom.f_s * _Y4_SLOPE / math.sqrt(nom.f_tau))
+    y_slope = np.stack([np.ones_like(v_abs), np.zeros_like(v_abs), y3, y4])
+    return (visc_dot, sign_dot, abs(nom.b), stribeck_slope(nom.f_s, nom.f_tau, v_abs), y_slope)
+
+
+def stribeck_slope(f_s: float, f_tau: float, v_abs):
+    """Bound [N m s/rad] on |d/dv f_s exp(-f_tau v^2)| = 2 f_s f_tau |v| exp(-f_tau v^2) for
+    |v| <= ``v_abs`` [rad/s]: the smaller of its maximum over all v (:func:`_stribeck_slope`)
+    and 2 f_s f_tau v_abs. Increasing in f_s and f_tau, so a box's upper ends bound it."""
+    v_abs = np.asarray(v_abs, float)
+    return np.minimum(_stribeck_slope(f_s, f_tau), 2.0 * f_s * max(f_tau, 0.0) * v_abs)
 
 
 def viscous_bounds(spec: FrictionSpec, v_abs, dv, box: bool = False):
