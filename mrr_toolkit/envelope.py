@@ -34,8 +34,11 @@ so each output is bounded by min(l1 * W, l1 * W_r + |dc| W_s + |s - dc| * D) (th
 hold each). Smooth are the viscous and position parts of the friction mismatch (continuous
 through a reversal), the sign-dependent parts away from reversal windows (where a stretch ends
 the increment is the whole value), the robust and adaptive terms; their rates come from the
-datasheet (friction varies with position no faster than its ``spatial_frequency``,
-:func:`mrr_toolkit.friction.rate_bounds`) and from the envelopes of e_dot and e_ddot.
+datasheet (friction varies with position no faster than its ``spatial_frequency``, and the
+Stribeck curve's slope is taken at the speeds the joint can have,
+:func:`mrr_toolkit.friction.rate_bounds`) and from the envelopes of e_dot and e_ddot. For
+e_ddot less the friction mismatch of its own sample, the smooth share's response to the
+inputs not taken off is bounded by |dc| times their size (not |dc - 1| plus their size).
 
 **The disturbance** W(t), time-resolved along the reference, per unit M + mu0:
 
@@ -58,7 +61,13 @@ datasheet (friction varies with position no faster than its ``spatial_frequency`
   are placed at the window's worst samples (:func:`worst_pulses`), and only the first zero's
   can be the whole P: in the samples that start at rest qd_k = 0 exactly, so the model's sign
   part (and the adaptive sign channels, whose regressor entries are 0 there) is 0, and the
-  true one is within the static limit f_c + f_s (high) while the joint is held or breaks away;
+  true one is within the static limit f_c + f_s (high) while the joint is held or breaks away.
+  Either is all the sign-dependent mismatch can be in its sample, of which W holds the
+  same-sign bound there already: a pulse adds only its excess over it.
+  The drive is taken with the position-dependent friction f_q in it (it acts at rest as in
+  motion, and is continuous through the reversal, so what the loop learnt of it before the
+  zero cancels it after), so neither the drive's margin nor e_ddot less the mismatch counts
+  rho_f;
   The premise's acceleration test is one-sided and sign-aware in the window's own pulses
   (they oppose the drive's sign, so the loop's later response to them is its kernel's positive
   part, :func:`signed_parts`);
@@ -66,7 +75,10 @@ datasheet (friction varies with position no faster than its ``spatial_frequency`
   rho w min(1, w |r|bound / eps), |v| <= sum w min(projection bound, k T sum |w| |r|bound);
   except u_u = -rho_f sat(r / eps), whose weight is 1: within its boundary layer it is exactly
   the linear feedback -(rho_f / eps) r_k, which joins the loop (the kernels have it), and
-  outside it differs from that by (rho_f / eps)(|r| - eps);
+  outside it differs from that by (rho_f / eps)(|r| - eps); and so does the Coulomb
+  channel's -rho_1 Y_1 sat(Y_1 r / eps_p1), Y_1 = sgn qd_k, wherever qd_k != 0 (Y_1^2 = 1;
+  at rest it is 0, so there it differs from the feedback by (rho_1 / eps_p1) |r|). Their
+  increments are at most their deviations' values added (0 within the layers);
 * coupling of the lower joints: I_m (sum |z_mi^T z_j|max |qdd_j| + sum |z_mi^T (z_k x z_j)|max
   |qd_k qd_j|) with their envelopes;
 * the torque sensor (variant ``paper``): nonlinearity, ripple, noise (simulated as a Gaussian
@@ -743,10 +755,12 @@ class EnvelopeProblem:
 
         A pulse acts in sample k only if the velocity has a zero in it (module docstring).
         With ``s1`` the sign of qdd_d over the window and G the drive (everything but the
-        joint's own friction), G / (M + mu0) = qdd_d + (e_ddot less the friction mismatch),
-        so ``Gamma = |qdd_d|min - edd_adv > F`` gives s1 G > (M + mu0) F: sign(G) = s1 with
-        room for the smooth mismatch. Only a one-sided bound is needed, ``edd_adv`` >= -s1
-        (e_ddot less the friction mismatch), and it is sign-aware in the window's own pulses:
+        joint's own friction and its model, with the position-dependent f_q counted in it),
+        G / (M + mu0) = qdd_d + (e_ddot less the friction mismatch but f_q), so ``Gamma =
+        |qdd_d|min - edd_adv > F - rho_f`` gives s1 G > (M + mu0) (F - rho_f): sign(G) = s1
+        with room for the smooth mismatch (but f_q, which G holds). Only a one-sided bound is
+        needed, ``edd_adv`` >= -s1 (e_ddot less the friction mismatch but f_q), and it is
+        sign-aware in the window's own pulses:
         while the premises hold, every pulse y of the window opposes s1 (-s1 y in [0, P]: the
         model's old sign against the new or the static friction holding a drive of sign s1),
         so later samples feel them through the positive part of e_ddot's kernel alone
@@ -757,11 +771,12 @@ class EnvelopeProblem:
         Then a joint moving with s1 and its controller's friction of sign s1 accelerates away
         from zero; one at rest at t_k (hat f = 0) breaks away only towards
         s1; and one that reaches zero while hat f has the old sign s0 breaks back towards s0
-        only if |hat f| + rho_f > f_c + f_s + (M + mu0) Gamma, which the datasheet excludes
+        only if |hat f| > f_c + f_s + (M + mu0) Gamma, which the datasheet excludes
         here. So the zeros lie in a first sample k1 and the following samples that start at
         rest, and every sample k between them but the last starts *and* ends at rest. At rest
         e_dot_k = -qd_d(t_k), so the held command is known but for e_k: with X = qdd_d +
-        (2 beta lambda + kappa) qd_d(t_k) and c = beta lambda^2 + kappa lambda, the static
+        (2 beta lambda + kappa) qd_d(t_k) and c = beta lambda^2 + kappa lambda (kappa of a
+        joint at rest: u_u's slope alone, the Coulomb channel gives 0 there), the static
         limit holds the joint only if s1 X <= (f_c + f_s + rho_f) / (M + mu0) + alpha
         |e_ddot(t_r)| + W_other + c (s1 e_k)max and -s1 X <= the same with c |e_k|max. The
         window's pulses only lower s1 e (through the negative part of e's kernel,
@@ -799,8 +814,8 @@ class EnvelopeProblem:
                 counts.append(1)
                 continue
             g = gamma[a:b]
-            if not (np.all(g > Fn[a:b]) and np.all(
-                    hat_f_max[a:b] + spec.rho_f <= static_min + Mt[a:b] * g)):
+            if not (np.all(g > Fn[a:b] - spec.rho_f / Mt[a:b]) and np.all(
+                    hat_f_max[a:b] <= static_min + Mt[a:b] * g)):
                 counts.append(b - a)
                 continue
             runs = _runs(stick[a:b])
@@ -838,6 +853,7 @@ class EnvelopeProblem:
         Eadv_e = np.empty((K, S))  # and s1 e, one-sided (else |e|)
         e0 = abs(self.initial_error[i][0])
         a_delay, _ = self._delay(i)
+        fr_q = self.robot.modules[i].friction.rho_f / (loop.M + self.S0[:, i] / loop.gamma)
         for seg, (k0, k1) in enumerate(self.segments[i]):
             dist, init, (rate0, rate1, dc) = self.kernels(i, loop, seg)
             if seg == 0:
@@ -889,11 +905,13 @@ class EnvelopeProblem:
             # and the smooth share's own part that is not friction.
             f_s = Fn_s[k0:k1, None]
             f_r = direct[k0:k1, None] - f_s
+            f_q = fr_q[k0:k1]  # the position-dependent friction is not taken off (pulse_counts)
             enf_split = np.column_stack([
-                rough - f_r[:, 0] + abs(c - 1.0) * ws + rate + ws - f_s[:, 0]
+                rough - f_r[:, 0] + abs(c - 1.0) * (f_s[:, 0] - f_q)
+                + abs(c) * (ws - f_s[:, 0] + f_q) + rate
                 for _, _, rough, c, rate in (bound(2, m) for m in range(S))])
-            Enf[k0:k1] = np.maximum(hom[2] + np.minimum(outs[2][1] - direct[k0:k1, None],
-                                                        enf_split), 0.0)
+            Enf[k0:k1] = np.maximum(hom[2] + np.minimum(
+                outs[2][1] - (direct[k0:k1] - f_q)[:, None], enf_split), 0.0)
             Eadv[k0:k1] = np.where(in_window[k0:k1, None], Enf[k0:k1], 0.0)
             Eadv_e[k0:k1] = E[k0:k1]
             heads = tails = None

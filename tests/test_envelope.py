@@ -168,6 +168,39 @@ def test_at_rest_the_controller_applies_no_sign_friction():
     assert torques[0] == pytest.approx(torques[1], rel=1e-12, abs=1e-12)
 
 
+def test_the_coulomb_channels_robust_term_is_linear_feedback_away_from_rest():
+    """What the loop's kernels take of the controller (EnvelopeProblem._kappa): the Coulomb
+    channel's robust term -rho_1 sgn(qd) sat(sgn(qd) r / eps_1) is exactly -(rho_1 / eps_1) r
+    within its boundary layer for either sign of qd, -rho_1 sgn(r) outside it, and 0 at rest."""
+    import dataclasses
+
+    from mrr_toolkit import controller as ctl
+    from mrr_toolkit.bounds import derive_bounds
+    from mrr_toolkit.commands import load_robot
+    from mrr_toolkit.model import RobotModel
+
+    robot = RobotModel.from_config(load_robot("paper_planar3"))
+    jb = derive_bounds(robot).joints[2]
+    base = ctl.module_params(robot.modules[2], jb)
+    lam = float(base.scalars[ctl.S_LAMBDA])
+    eps_1 = float(base.friction[1, ctl.F_EPS])
+    rho_1 = 0.7
+
+    def torque(rho, q, qd):
+        friction = base.friction.copy()
+        friction[1, ctl.F_RHO] = rho
+        c = ctl.ModuleController(dataclasses.replace(base, friction=friction), 1e9)
+        return c.step(q, qd, 3.0, 0.0, 0.0, 1.1, 1e-3)
+
+    for qd in (-0.3, -1e-6, 1e-6, 0.4):
+        for r in (-3.0 * eps_1, -0.5 * eps_1, 0.2 * eps_1, 0.9 * eps_1, 2.0 * eps_1):
+            q = (r - qd) / lam  # e = q, e_dot = qd: r = qd + lam q
+            du = torque(rho_1, q, qd) - torque(0.0, q, qd)
+            want = -rho_1 / eps_1 * r if abs(r) <= eps_1 else -rho_1 * math.copysign(1.0, r)
+            assert du == pytest.approx(want, rel=1e-9, abs=1e-12), (qd, r)
+    assert torque(rho_1, 0.5 * eps_1 / lam, 0.0) == torque(0.0, 0.5 * eps_1 / lam, 0.0)
+
+
 def test_truncation_keeps_the_kernel_sum():
     g = np.exp(-np.arange(5000) / 50.0)
     head, tail = truncate(g)

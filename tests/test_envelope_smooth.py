@@ -4,6 +4,8 @@ mismatch against brute force, and the controller's projection onto the datasheet
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -248,3 +250,20 @@ def test_the_linearisation_remainder_stays_finite_where_the_f_tau_range_reaches_
     brute = max(np.abs(fs * (np.exp(-t * w) - np.exp(-80.0 * w))
                        + 4.0 * w * np.exp(-80.0 * w) * (t - 80.0)).max() for fs in (4.0, 6.0))
     assert brute <= bound <= 6.0 + 4.0 * (80.0 - tau_low) / (np.e * 80.0) + 1e-12
+
+
+@pytest.mark.parametrize("f_s, f_tau", [(4.0, 80.0), (6.0, 120.0), (0.5, 2000.0), (2.0, 0.0)])
+def test_stribeck_slope_bounds_the_slope_at_every_lower_speed(f_s, f_tau):
+    """stribeck_slope(f_s, f_tau, v) against the largest |d/dv f_s exp(-f_tau v^2)| over
+    [0, v] found on a fine grid: it is never below it, and near a reversal (small v) it is that
+    small slope, not the curve's global maximum."""
+    from mrr_toolkit.friction import _stribeck_slope, stribeck_slope
+
+    for v in (1e-4, 1e-3, 0.01, 0.05, 0.2, 2.0):
+        u = np.linspace(0.0, v, 20001)
+        slope = np.abs(2.0 * f_s * f_tau * u * np.exp(-f_tau * u * u)).max()
+        bound = float(stribeck_slope(f_s, f_tau, v))
+        assert bound >= slope * (1.0 - 1e-12)
+        assert bound <= _stribeck_slope(f_s, f_tau) + 1e-12
+        if f_tau > 0 and v * math.sqrt(f_tau) < 0.05:
+            assert bound <= 1.01 * slope  # tight where the curve is nearly linear
