@@ -208,7 +208,7 @@ BAD = [
     Bad("first module not a base", _from("paper_planar3", lambda d: d["modules"].pop(0)),
         "modules[0].type", "'paper_joint_1'", "the first module must be a base"),
     Bad("zero mass", _from("paper_planar3", _override(2, {"link": {"mass": 0}})),
-        "modules[2].overrides.link.mass", "0.0", "must be > 0 [kg]"),
+        "modules[2].overrides.link.mass", "0", "must be > 0 [kg]"),
     Bad("negative mass", _from("spatial_arm6", _override(4, {"link": {"mass": -2.0}})),
         "modules[4].overrides.link.mass", "-2.0", "must be > 0 [kg]"),
     Bad("inertia not positive definite",
