@@ -67,8 +67,7 @@ inputs not taken off is bounded by |dc| times their size (not |dc - 1| plus thei
   The drive is taken with the position-dependent friction f_q in it (it acts at rest as in
   motion, and is continuous through the reversal, so what the loop learnt of it before the
   zero cancels it after), so neither the drive's margin nor e_ddot less the mismatch counts
-  rho_f;
-  The premise's acceleration test is one-sided and sign-aware in the window's own pulses
+  rho_f. The premise's acceleration test is one-sided and sign-aware in the window's own pulses
   (they oppose the drive's sign, so the loop's later response to them is its kernel's positive
   part, :func:`signed_parts`);
 * the robust and the adaptive terms as bounded inputs (their help is not credited): |u| <= sum
@@ -526,9 +525,9 @@ class EnvelopeProblem:
         return self._kernel_cache[key]
 
     def disturbance(self, i: int, loop: JointLoop, A: dict) -> tuple:
-        """(W (K,), P (K,), Ybar (4, K), terms, F (K,), smooth, hat_extra, F_sign (K,)) of joint i
-        under the
-        assumed envelopes ``A`` (``A["e"], A["ed"], A["edd"], A["r"]``...: (n, K) each)
+        """(W (K,), P (K,), Ybar (4, K), terms, F (K,), smooth, hat_extra, F_sign (K,)) of
+        joint i under the assumed envelopes ``A`` (``A["e"], A["ed"], A["edd"], A["r"]``...:
+        (n, K) each)
         [rad/s^2]; F is the friction mismatch's share of W; smooth = (W_s, D0, D1, F_s): the
         smooth share of W, its increments (:meth:`_increments`) and its friction part;
         hat_extra [N m]: the adaptive sign channels' share counted with the model's friction;
