@@ -477,11 +477,14 @@ def _merge_folder(s: _Slot) -> None:
         except OSError:  # created meanwhile: merge
             pass
     moves = []  # (staged file, destination, kept copy of the old one or None)
+    made = []  # folders this merge created, deepest last
     try:
         for rel in sorted(s.data):
             link = s.target / rel
             dest = _member_target(link)
+            missing = [d for d in (dest.parent, *dest.parent.parents) if not d.exists()]
             dest.parent.mkdir(parents=True, exist_ok=True)
+            made.extend(reversed(missing))
             staged = s.tmp / rel
             if dest != link:  # a symlink: its target is replaced, from a copy beside it
                 fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.{os.getpid()}.",
@@ -505,6 +508,9 @@ def _merge_folder(s: _Slot) -> None:
                         dest.unlink()
                     else:
                         os.replace(kept, dest)
+            for folder in reversed(made):  # and no folder it made stays behind
+                with contextlib.suppress(OSError):
+                    folder.rmdir()
             raise
     finally:
         for staged, _, kept in moves:

@@ -437,8 +437,10 @@ def test_a_folder_merge_that_fails_midway_puts_every_member_back(tmp_path, monke
         real_replace(src, dst)
 
     with files.Outputs() as out:
-        slot = out.folder("-o", str(folder), "report", owned={"a.md", "b.md", "c.md", "new.md"})
-        out.put(slot, {n: f"new {n}\n" for n in ("a.md", "b.md", "c.md", "new.md")})
+        slot = out.folder("-o", str(folder), "report",
+                          owned={"a.md", "b.md", "c.md", "new.md", "figures/f.svg"})
+        out.put(slot, {n: f"new {n}\n" for n in ("a.md", "b.md", "c.md", "new.md",
+                                                  "figures/f.svg")})
         monkeypatch.setattr(files.os, "replace", failing)
         with pytest.raises(OutputFileError, match="cannot be written"):
             out.commit()
