@@ -210,7 +210,9 @@ class Outputs:
                      f"device or '-' (standard output)")
             else:
                 mode = stat.S_IMODE(st.st_mode)
-        targets = [real] if not folder else [real / rel for rel in owned]
+        targets = [real] if not folder else list(_member_paths(real, owned).values())
+        if folder and st is not None:
+            _check_member_links(real, owned, fail)
         if folder and st is not None:  # what the command will replace, checked before any work
             for rel in owned:
                 for inner in [*reversed(Path(rel).parents[:-1]), Path(rel)]:
@@ -242,7 +244,8 @@ class Outputs:
         for s in self._slots:
             if s.target is None:
                 continue
-            theirs = {s.target, *(s.target / rel for rel in s.owned)}
+            theirs = {s.target, *(_member_paths(s.target, s.owned).values() if s.folder
+                                  else ())}
             if mine & theirs or any(_same(a, b) for a in mine for b in theirs):
                 fail(f"is the same file as the output of {s.option}: give two different paths")
         slot = _Slot(option, given, real, folder, in_place, mode=mode,
@@ -445,7 +448,12 @@ def _member_target(dest: Path) -> Path:
 
 def _check_folder_members(s: _Slot) -> None:
     """Refuse, before anything is replaced, a member of an output folder that exists and is not
-    a regular file (or a symlink to one, or to nothing yet)."""
+    a regular file (or a symlink to one, or to nothing yet), and members that became the same
+    file while the command ran (:func:`_check_member_links`)."""
+    def fail(reason):
+        raise OutputFileError(s.given, f"{s.option}: {reason}")
+
+    _check_member_links(s.target, s.data, fail)
     for rel in s.data:
         dest = _member_target(s.target / rel)
         try:
@@ -468,7 +476,10 @@ def _merge_folder(s: _Slot) -> None:
 
     The merge is all or nothing: every member that exists is first kept under a second name (a
     hard link, else a copy); a move that fails (a member made immutable, the disk full) puts
-    every member moved before it back as it was. A replaced member keeps its permission bits."""
+    every member moved before it back as it was, removes the folders it made, and names the
+    member. A replaced member keeps its permission bits. A member on another file system than
+    the staging folder (the output folder is a mount point, or a member or subfolder links
+    there) is copied beside its destination first, so that the move stays on one device."""
     if not s.target.exists():
         try:
             os.rename(s.tmp, s.target)
@@ -478,46 +489,51 @@ def _merge_folder(s: _Slot) -> None:
             pass
     moves = []  # (staged file, destination, kept copy of the old one or None)
     made = []  # folders this merge created, deepest last
+    temps = []  # copies beside their destinations
+    done = []
+    current = s.target
     try:
         for rel in sorted(s.data):
-            link = s.target / rel
+            current = link = s.target / rel
             dest = _member_target(link)
             missing = [d for d in (dest.parent, *dest.parent.parents) if not d.exists()]
             dest.parent.mkdir(parents=True, exist_ok=True)
             made.extend(reversed(missing))
             staged = s.tmp / rel
-            if dest != link:  # a symlink: its target is replaced, from a copy beside it
+            if dest != link or os.stat(staged).st_dev != os.stat(dest.parent).st_dev:
                 fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.{os.getpid()}.",
                                            suffix=_TMP_SUFFIX, dir=dest.parent)
                 os.close(fd)
+                temps.append(Path(tmp))
                 shutil.copyfile(staged, tmp)
                 os.chmod(tmp, stat.S_IMODE(os.stat(staged).st_mode))
                 staged = Path(tmp)
-            moves.append((staged, dest, _keep(dest)))
-            if moves[-1][2] is not None:
+            kept = _keep(dest)
+            if kept is not None:
+                temps.append(kept)
                 os.chmod(staged, stat.S_IMODE(os.stat(dest).st_mode))
-        done = []
-        try:
-            for staged, dest, kept in moves:
-                os.replace(staged, dest)
-                done.append((dest, kept))
-        except OSError:
-            for dest, kept in reversed(done):  # back as it was
-                with contextlib.suppress(OSError):
-                    if kept is None:
-                        dest.unlink()
-                    else:
-                        os.replace(kept, dest)
-            for folder in reversed(made):  # and no folder it made stays behind
-                with contextlib.suppress(OSError):
-                    folder.rmdir()
-            raise
+            moves.append((staged, dest, kept, link))
+        for staged, dest, kept, link in moves:
+            current = link
+            os.replace(staged, dest)
+            done.append((dest, kept))
+    except OSError as exc:
+        for dest, kept in reversed(done):  # back as it was
+            with contextlib.suppress(OSError):
+                if kept is None:
+                    dest.unlink()
+                else:
+                    os.replace(kept, dest)
+        for folder in reversed(made):  # and no folder it made stays behind
+            with contextlib.suppress(OSError):
+                folder.rmdir()
+        err = OSError(exc.errno, exc.strerror)
+        err.filename2 = str(current)  # the member that failed, for the message
+        raise err from None
     finally:
-        for staged, _, kept in moves:
-            for leftover in (staged, kept):
-                if leftover is not None and leftover.name.endswith(_TMP_SUFFIX):
-                    with contextlib.suppress(OSError):
-                        leftover.unlink()
+        for leftover in temps:
+            with contextlib.suppress(OSError):
+                leftover.unlink()
     for rel in s.owned - set(s.data):
         with contextlib.suppress(FileNotFoundError, IsADirectoryError):
             (s.target / rel).unlink()
@@ -534,10 +550,39 @@ def _keep(dest: Path) -> Path | None:
     kept = Path(tmp)
     try:
         os.unlink(kept)
-        os.link(dest, kept)
+        try:
+            os.link(dest, kept)
+        except OSError:
+            shutil.copy2(dest, kept)
     except OSError:
-        shutil.copy2(dest, kept)
+        with contextlib.suppress(OSError):
+            kept.unlink()
+        raise
     return kept
+
+
+def _member_paths(folder: Path, owned) -> dict:
+    """Per member of an output folder, the file it writes: through a symlink to its target."""
+    return {rel: Path(os.path.realpath(folder / rel)) for rel in sorted(owned)}
+
+
+def _check_member_links(folder: Path, owned, fail) -> None:
+    """Refuse two members that are the same file (symlinks to one another or to one file), and
+    a member that is a symlink into a folder that does not exist (the toolkit makes folders
+    only inside its output folder)."""
+    seen = {}
+    for rel, path in _member_paths(folder, owned).items():
+        key = path
+        with contextlib.suppress(OSError):
+            st = os.stat(path)
+            key = (st.st_dev, st.st_ino)
+        if key in seen:
+            fail(f"{rel} and {seen[key]} in it are the same file ({path}): one would replace "
+                 "the other; remove the link")
+        seen[key] = rel
+        if (folder / rel).is_symlink() and not path.parent.is_dir():
+            fail(f"{rel} in it is a symbolic link into a folder that does not exist "
+                 f"({path.parent}): remove the link or make the folder")
 
 
 def json_text(data: dict) -> str:

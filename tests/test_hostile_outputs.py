@@ -460,3 +460,76 @@ def test_a_folder_merge_that_fails_midway_puts_every_member_back(tmp_path, monke
     assert (folder / "b.md").stat().st_mode & 0o777 == 0o640
     assert (folder / "c.md").read_text(encoding="utf-8") == "old c.md\n"
     assert not [p for p in folder.iterdir() if p.name.startswith(".")]
+
+
+def _folder_outputs(folder, names):
+    from mrr_toolkit import files
+
+    out = files.Outputs()
+    slot = out.folder("-o", str(folder), "report", owned=set(names))
+    return out, slot
+
+
+def test_members_of_an_output_folder_that_are_one_file_are_refused(tmp_path):
+    """Two members that are the same file (a symlink to the other, or both to one file) would
+    have one report replace the other: refused in one line naming both, nothing written; so is
+    a member linked into a folder that does not exist (no folder is made outside the output)."""
+    from mrr_toolkit.errors import OutputFileError
+
+    folder = tmp_path / "rep"
+    folder.mkdir()
+    (folder / "report.json").write_text("{}\n", encoding="utf-8")
+    (folder / "report.md").symlink_to("report.json")
+    with pytest.raises(OutputFileError, match="report.md and report.json in it are the same"):
+        _folder_outputs(folder, ["report.md", "report.json"])
+    (folder / "report.md").unlink()
+    (folder / "report.md").symlink_to("../nowhere/deep/x.md")
+    with pytest.raises(OutputFileError, match="symbolic link into a folder that does not exist"):
+        _folder_outputs(folder, ["report.md", "report.json"])
+    assert not (tmp_path / "nowhere").exists()
+    assert (folder / "report.json").read_text(encoding="utf-8") == "{}\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]  # no temporaries either
+
+
+def test_a_folder_member_and_another_output_that_would_be_one_file_are_refused(tmp_path):
+    """A report member linked to where --json will write (not there yet): the two are one
+    file, refused before any work, whichever is declared first."""
+    from mrr_toolkit import files
+    from mrr_toolkit.errors import OutputFileError
+
+    folder = tmp_path / "rep"
+    folder.mkdir()
+    (folder / "report.json").symlink_to("../v.json")
+    for first in ("file", "folder"):
+        with files.Outputs() as out:
+            with pytest.raises(OutputFileError, match="same file as the output of"):
+                if first == "file":
+                    out.file("--json", str(tmp_path / "v.json"), "verdict")
+                    out.folder("--report", str(folder), "report", owned={"report.json"})
+                else:
+                    out.folder("--report", str(folder), "report", owned={"report.json"})
+                    out.file("--json", str(tmp_path / "v.json"), "verdict")
+    assert not (tmp_path / "v.json").exists()
+
+
+def test_an_output_folder_on_another_file_system_is_merged(tmp_path):
+    """The output folder is a mount point (a volume, a stick): its members are copied beside
+    their destinations, then moved, so the report is written (once failed on a move across
+    devices). Needs a tmpfs mount."""
+    import subprocess
+
+    from conftest import run_script
+
+    mnt = tmp_path / "mnt"
+    mnt.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=8m", "tmpfs", str(mnt)],
+                      capture_output=True).returncode != 0:
+        pytest.skip("cannot mount a tmpfs here (needs root in a namespace that allows it)")
+    try:
+        for _ in range(2):  # into the empty mount point, then over its own report
+            r = run_script(["report", "-q", "--duration", "0.2", "-o", str(mnt)])
+            assert r.code == 0, r.err
+        assert (mnt / "report.md").is_file() and (mnt / "figures").is_dir()
+        assert not [p for p in mnt.rglob(".*")]
+    finally:
+        subprocess.run(["umount", str(mnt)], capture_output=True)
