@@ -64,7 +64,7 @@ def load_robot(config: RobotLike = None, catalog: str | Path | None = None) -> R
     if isinstance(config, Mapping):
         cat = load_catalog(str(catalog) if catalog is not None else None)
         return parse_config(config, "<dict>", cat)
-    if config is not None and not isinstance(config, (str, Path)):
+    if config is not None and not isinstance(config, (str, Path)) or config == "":
         raise ConfigError(None, "config", config, "expected a built-in robot name, a YAML path, "
                                                   "a mapping or a RobotConfig")
     from .commands import load_robot as load_named  # noqa: PLC0415
@@ -113,9 +113,9 @@ def _flag(name: str, value) -> None:
 def _config_name(value):
     """A configuration argument of the commands that read it from a file: a built-in name or a
     YAML path (a RobotConfig or a mapping cannot be written out for them)."""
-    if value is None or isinstance(value, (str, os.PathLike)):
+    if value is None or isinstance(value, (str, os.PathLike)) and os.fspath(value) != "":
         return None if value is None else os.fspath(value)
-    raise ConfigError(None, "config", type(value).__name__,
+    raise ConfigError(None, "config", value if value == "" else type(value).__name__,
                       "expected a built-in robot name or a YAML path (this one reads the file)")
 
 
@@ -242,6 +242,9 @@ def verify_scenario(what: Scenario | RobotLike = None, samples: int = 0, *,
         raise ConfigError(None, "workers", workers, "a whole number >= 1, or None")
     if plant not in ("pinocchio", "mujoco"):
         raise ConfigError(None, "plant", plant, "expected 'pinocchio' or 'mujoco'")
+    if not (isinstance(progress, bool) or callable(progress)):
+        raise ConfigError(None, "progress", progress,
+                          "expected True, False or a callable (done, total)")
     bar = None
     callback = progress if callable(progress) else None
     if progress is True:
@@ -289,7 +292,7 @@ def open_view(config: str | Path | None = None, *, run: str | Path | None = None
 
     _flag("open_browser", open_browser)
     if port is not None and (isinstance(port, bool) or not isinstance(port, numbers.Integral)):
-        raise ConfigError(None, "port", port, "a TCP port is a whole number from 0 to 65535")
+        raise ConfigError(None, "port", port, "a TCP port is an int from 0 to 65535")
     return view_command(_config_name(config), None, _path("run", run), _path("html", html),
                         not open_browser, None if port is None else int(port), quiet=True)
 

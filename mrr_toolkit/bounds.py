@@ -257,6 +257,40 @@ def _smallest_target(design, start: float) -> float | None:
     return float(f"{math.ceil(v / step - 1e-9) * step:.2g}")
 
 
+def _check_inputs(robot, reference, p1, sensors, sensor_models, payload_change,
+                  duration) -> None:
+    """derive_bounds' object arguments, checked (a ConfigError naming the argument)."""
+    import pinocchio as pin  # noqa: PLC0415
+
+    from .sensors import SensorModel  # noqa: PLC0415
+
+    def per_joint(name, value, ok, what):
+        if value is None:
+            return
+        items = list(value) if isinstance(value, (list, tuple)) else None
+        if items is None or len(items) != robot.n or not all(ok(x) for x in items):
+            raise ConfigError(None, name, type(value).__name__,
+                              f"expected a list of {robot.n} {what}, one per joint, or None")
+
+    needs = ("qd_max", "qdd_max") + (("evaluate", "jerk_max") if duration is not None else ())
+    per_joint("reference", reference, lambda r: all(hasattr(r, a) for a in needs),
+              "trajectories (mrr_toolkit.trajectory)")
+    per_joint("sensors", sensors, lambda x: isinstance(x, SensorSpec), "SensorSpec")
+    per_joint("sensor_models", sensor_models, lambda x: isinstance(x, SensorModel),
+              "SensorModel")
+    if p1 is not None and not isinstance(p1, Property1):
+        raise ConfigError(None, "p1", type(p1).__name__,
+                          "expected a Property1 (mrr_toolkit.property1.property1(robot)), or None")
+    if payload_change is not None:
+        ok = (isinstance(payload_change, tuple) and len(payload_change) == 2
+              and isinstance(payload_change[0], numbers.Real)
+              and finite_float(payload_change[0]) is not None
+              and isinstance(payload_change[1], pin.Inertia))
+        if not ok:
+            raise ConfigError(None, "payload_change", type(payload_change).__name__,
+                              "expected (time [s], pinocchio.Inertia), or None")
+
+
 def _check_arguments(robot, preset, target_error, rate, duration, substeps, variant,
                      initial_error) -> None:
     """derive_bounds' arguments, checked (a ConfigError naming the argument)."""
@@ -329,6 +363,7 @@ def derive_bounds(robot: RobotModel, reference=None, preset: str = "paper",
     """
     _check_arguments(robot, preset, target_error, rate, duration, substeps, variant,
                      initial_error)
+    _check_inputs(robot, reference, p1, sensors, sensor_models, payload_change, duration)
     rate = float(rate)
     duration = None if duration is None else float(duration)
     target_error = None if target_error is None else float(target_error)

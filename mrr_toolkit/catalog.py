@@ -18,8 +18,8 @@ from types import MappingProxyType
 import numpy as np
 
 from .limits import (ANGLE_MAX, EFFORT_MAX, FRICTION_MAX, GEAR_MAX, INERTIA_MAX, LENGTH_MAX,
-                     MASS_MAX, MOTOR_TORQUE_MAX, SENSOR_DELAY_MAX, SENSOR_FULL_SCALE_MAX,
-                     VELOCITY_MAX)
+                     MASS_MAX, MOTOR_TORQUE_MAX, ROTOR_INERTIA_MIN, SENSOR_DELAY_MAX,
+                     SENSOR_FULL_SCALE_MAX, VELOCITY_MAX)
 from .resources import catalog_path
 from .schema import MISSING, Fields, load_yaml
 
@@ -298,7 +298,7 @@ def _parse_joint(name: str, description: str, f: Fields) -> JointModule:
     jf.finish()
 
     rf = f.sub("rotor")
-    inertia = rf.number("inertia", low=0, low_open=True, high=INERTIA_MAX, unit="kg m^2")
+    inertia = rf.number("inertia", low=ROTOR_INERTIA_MIN, high=INERTIA_MAX, unit="kg m^2")
     transverse = rf.number("inertia_transverse", low=0, high=INERTIA_MAX, unit="kg m^2")
     if 2 * transverse < inertia * (1 - 1e-12):
         if rf.blame("inertia_transverse", "inertia") == "inertia_transverse":

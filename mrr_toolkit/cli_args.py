@@ -7,29 +7,42 @@ This module imports only the standard library, so that ``mrr-config --help`` and
 from __future__ import annotations
 
 import argparse
-import math
+import re
 
 HOST = "127.0.0.1"
 DEFAULT_PORT = 7000  # Meshcat's own default web port; the first free one from here is used
 
 
+_INTEGER = re.compile(r"[+-]?[0-9]+")
+_EXPONENT = re.compile(r"[+-]?([0-9]+)(?:\.([0-9]*))?[eE]([+-]?[0-9]+)")
+#: Digits an integer option may have (more is no plausible count, seed or port).
+_DIGITS_MAX = 30
+
+
 def int_option(text: str) -> int:
-    """An integer option; refuses more than 30 digits before converting (no huge ints). A whole
-    number in exponent form (``1e6``, as the limits' messages write them) is taken too."""
+    """An integer option: ASCII digits, or a whole number in exponent form (``1e6``, as the
+    limits' messages write them), read exactly (no float: ``2.0000000000000001e0`` is not
+    whole); refuses more than 30 digits (no huge ints)."""
     text = text.strip()
-    if len(text) > 30:
-        raise argparse.ArgumentTypeError("not a plausible integer (more than 30 digits)")
-    try:
+    if _INTEGER.fullmatch(text):
+        if len(text.lstrip("+-")) > _DIGITS_MAX:
+            raise argparse.ArgumentTypeError("not a plausible integer (more than 30 digits)")
         return int(text)
-    except ValueError:
-        pass
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if math.isfinite(value) and value == int(value) and "e" in text.lower():
-        return int(value)
-    raise argparse.ArgumentTypeError(f"invalid integer: {text!r}") from None
+    m = _EXPONENT.fullmatch(text)
+    if m is None:
+        raise argparse.ArgumentTypeError(f"invalid integer: {text!r}")
+    frac = m.group(2) or ""
+    if len(m.group(3)) > 6:
+        raise argparse.ArgumentTypeError("not a plausible integer (more than 30 digits)")
+    mantissa, shift = int(m.group(1) + frac), int(m.group(3)) - len(frac)
+    if shift < 0:
+        if mantissa % 10 ** -shift:
+            raise argparse.ArgumentTypeError(f"not a whole number: {text!r}")
+        mantissa, shift = mantissa // 10 ** -shift, 0
+    if mantissa and len(str(mantissa)) + shift > _DIGITS_MAX:
+        raise argparse.ArgumentTypeError("not a plausible integer (more than 30 digits)")
+    value = mantissa * 10 ** shift
+    return -value if text.startswith("-") else value
 
 
 #: Command-line options that override scenario fields, by (option dest, scenario key).

@@ -33,6 +33,7 @@ from dataclasses import dataclass, replace
 NUMBER_MAX = 1e9
 MASS_MAX = 1e4          # [kg] a link, a rotor, a payload
 INERTIA_MAX = 1e4       # [kg m^2] any component of an inertia tensor, a rotor inertia
+ROTOR_INERTIA_MIN = 1e-12  # [kg m^2] a rotor (micro motors have 1e-9; less is no rotor)
 LENGTH_MAX = 100.0      # [m] any coordinate of a mounting, COM, flange or shape size
 ANGLE_MAX = 100.0       # [rad] mounting angles, joint limits (16 turns)
 GEAR_MAX = 1e4          # [-] gear ratio (harmonic drives reach 160, two stages a few 1000)

@@ -178,6 +178,14 @@ def test_api_functions_check_their_arguments_and_name_them():
         (lambda: mrr.load_robot(None, catalog=""), "catalog = ''"),
         (lambda: mrr.scenario_for(None, catalog=""), "catalog = ''"),
         (lambda: mrr.make_report(None, ""), "out_dir = ''"),
+        (lambda: mrr.make_report("", "rep"), "config = ''"),
+        (lambda: mrr.load_robot(""), "config = ''"),
+        (lambda: mrr.derive_bounds(model, reference="x"), "reference = 'str'"),
+        (lambda: mrr.derive_bounds(model, sensors=[1, 2, 3]), "sensors = 'list'"),
+        (lambda: mrr.derive_bounds(model, p1="x"), "p1 = 'str'"),
+        (lambda: mrr.derive_bounds(model, payload_change="x"), "payload_change = 'str'"),
+        (lambda: mrr.verify_scenario(mrr.scenario_for(duration=0.1), progress="yes"),
+         "progress = 'yes'"),
     ]
     for call, named in cases:
         with pytest.raises(mrr.ConfigError) as info:

@@ -78,6 +78,8 @@ def test_recursive_alias(cli, tmp_path):
     (lambda d: d.update(gravity=[0, 0, -1e12]), "gravity"),
     (lambda d: d["modules"][1].update(overrides={"sensor": {"delay": 1e6}}), "sensor.delay"),
     (lambda d: d.update(name="x" * 100_000 + "-"), "name = 'xxxx"),
+    (lambda d: d["modules"][1].update(overrides={"rotor": {"inertia": 1e-300}}),
+     "rotor.inertia = 1e-300: must be >= 1e-12"),
 ])
 def test_values_outside_physical_ranges(cli, tmp_path, change, needle):
     data = robot_data("paper_planar3")
@@ -311,3 +313,23 @@ def test_a_run_file_that_is_a_fifo_is_refused(tmp_path):
     os.mkfifo(fifo)
     with pytest.raises(MRRError, match="not a regular file"):
         load_run(fifo)
+
+
+@pytest.mark.parametrize("text, value", [
+    ("7", 7), ("+2e+0", 2), ("2E0", 2), ("12.5e1", 125), ("10e-1", 1), ("1e23", 10 ** 23),
+    ("-3e0", -3), ("1.5e0", None), ("2.0000000000000001e0", None), ("1e30", None),
+    ("1e99999999", None), ("\uff12", None), ("1_0", None), ("0x10", None), ("nan", None),
+])
+def test_integer_options_are_read_exactly(text, value):
+    """An integer option takes ASCII digits or a whole number in exponent form, read exactly
+    (no float in between: 2.0000000000000001e0 is not whole, 1e23 is 10^23), and nothing
+    that only looks like one (full-width digits, underscores)."""
+    import argparse
+
+    from mrr_toolkit.cli_args import int_option
+
+    if value is None:
+        with pytest.raises(argparse.ArgumentTypeError):
+            int_option(text)
+    else:
+        assert int_option(text) == value
