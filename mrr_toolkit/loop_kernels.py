@@ -180,15 +180,25 @@ def worst_pulses(P: np.ndarray, heads: np.ndarray, tails: np.ndarray, n_p: int, 
     n_p = min(n_p, Lw)
     out = np.empty((span, C))
     near = min(span, H + Lw)
-    padded = np.concatenate([heads, tails[None, :]])
+    # G(lag) for lags 0 .. near - 1 (the tail sum past the head), 0 below min_lag, after
+    # Lw - 1 zeros: output t sees the window's sample j at row t + Lw - 1 - j of it, so its
+    # lags are one sliding window of Lw rows, read backwards (a Toeplitz view, no copies).
+    lags = np.arange(near)
+    G = np.concatenate([heads, tails[None, :]])[np.minimum(lags, H)]
+    G[lags < min_lag] = 0.0
+    ext = np.concatenate([np.zeros((Lw - 1, C)), G])
+    view = np.lib.stride_tricks.sliding_window_view(ext, Lw, axis=0)   # (near, C, Lw)
+    weights = P[::-1][None, None, :]
     rows = max(1, PULSE_CHUNK // max(1, Lw * C))
     for t0 in range(0, near, rows):
-        t = np.arange(t0, min(near, t0 + rows))[:, None]
-        lag = t - np.arange(Lw)[None, :]                        # (rows, Lw)
-        vals = np.where((lag >= min_lag)[..., None],
-                        P[None, :, None] * padded[np.clip(lag, 0, H)], 0.0)
-        vals.sort(axis=1)
-        out[t0:t0 + t.shape[0]] = vals[:, Lw - n_p:, :].sum(axis=1)
+        vals = view[t0:t0 + rows] * weights
+        if n_p >= Lw:
+            top = vals.sum(axis=2)
+        elif n_p == 1:
+            top = vals.max(axis=2)
+        else:  # the n_p largest per output: a partition, not a sort
+            top = np.partition(vals, Lw - n_p, axis=2)[:, :, Lw - n_p:].sum(axis=2)
+        out[t0:t0 + top.shape[0]] = top
     out[near:] = n_p * float(P.max()) * tails[None, :]
     return out
 
