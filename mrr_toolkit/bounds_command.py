@@ -8,7 +8,7 @@ from pathlib import Path
 from .bounds import BoundsReport, derive_bounds
 from .errors import ConfigError
 from .files import json_text
-from .limits import RATE_MAX, RATE_MIN, TARGET_ERROR_MAX
+from .limits import DURATION_MAX, RATE_MAX, RATE_MIN, TARGET_ERROR_MAX
 from .model import RobotModel
 from .tables import format_bounds_table  # noqa: F401 - the table of this command
 
@@ -34,8 +34,9 @@ def bounds_command(arg: str | None, catalog: str | None, preset: str | None,
                                          and 0 < target_error <= TARGET_ERROR_MAX):
         raise ConfigError(None, "--target-error", target_error,
                           f"must be a number > 0 and <= {TARGET_ERROR_MAX:g} rad")
-    if duration is not None and not (math.isfinite(duration) and 0 < duration <= 1e4):
-        raise ConfigError(None, "--duration", duration, "must be a number > 0 and <= 1e4 s")
+    if duration is not None and not (math.isfinite(duration) and 0 < duration <= DURATION_MAX):
+        raise ConfigError(None, "--duration", duration,
+                          f"must be a number > 0 and <= {DURATION_MAX:g} s")
     if preset == "paper" and target_error is not None:
         raise ConfigError(None, "--preset", "paper", "conflicts with --target-error (which "
                                                     "designs auto gains): give one of them")

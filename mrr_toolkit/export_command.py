@@ -17,6 +17,10 @@ from .limits import current
 FORMATS = ("mjcf", "mjcf-armature", "urdf-armature", "ros2_control", "srdf")
 
 
+
+#: The shortest simulator step an export writes [s] (1 MHz; less is no simulation).
+TIMESTEP_MIN = 1e-6
+
 def add_export_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``mrr-config export``."""
     parser.add_argument("config", nargs="?", default=None,
@@ -45,8 +49,9 @@ def export_text(config_arg: str | None, fmt: str, catalog: str | None = None,
     if fmt not in FORMATS:
         raise ConfigError(None, current().spelled("--format", "fmt"), fmt,
                           f"expected one of {', '.join(FORMATS)}")
-    if timestep is not None and not (timestep > 0 and timestep < 1.0):
-        raise ConfigError(None, "--timestep", timestep, "must be a number in (0, 1) s")
+    if timestep is not None and not (TIMESTEP_MIN <= timestep < 1.0):
+        raise ConfigError(None, "--timestep", timestep,
+                          f"must be a number in [{TIMESTEP_MIN:g}, 1) s")
     if fmt in ("mjcf", "mjcf-armature"):
         from .export.mjcf import mjcf_text  # noqa: PLC0415
 
