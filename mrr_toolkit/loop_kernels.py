@@ -159,6 +159,23 @@ def stack_heads(kernels) -> np.ndarray:
     return np.column_stack([np.r_[h, np.full(L - h.size, t)] for h, t in kernels])
 
 
+#: Where :func:`worst_pulses` cuts its kernels: what follows sums to at most this share of them
+#: (bounded, lag by lag, by that sum; a pulse's far response is that small).
+PULSE_TAIL = 1e-7
+
+
+def _shorter(heads: np.ndarray, tails: np.ndarray) -> tuple:
+    """(heads, tails) cut where every column's remainder (its tail included) is at most
+    ``PULSE_TAIL`` of its sum; the new tails are those remainders, each >= any value dropped."""
+    rest = np.cumsum(heads[::-1], axis=0)[::-1] + tails[None, :]   # sum from each lag on
+    total = rest[0]
+    small = np.all(rest <= PULSE_TAIL * np.maximum(total, 1e-300), axis=1)
+    cut = int(np.argmax(small)) if small.any() else heads.shape[0]
+    if cut < 1 or cut >= heads.shape[0]:
+        return heads, tails
+    return heads[:cut], rest[cut]
+
+
 def worst_pulses(P: np.ndarray, heads: np.ndarray, tails: np.ndarray, n_p: int, span: int,
                  min_lag: int = 0, rest: np.ndarray | None = None) -> np.ndarray:
     """(span, C) bound on the response to at most ``n_p`` pulses, one sample each, at any of
@@ -176,6 +193,7 @@ def worst_pulses(P: np.ndarray, heads: np.ndarray, tails: np.ndarray, n_p: int, 
             return full
         return np.minimum(full, worst_pulses(rest, heads, tails, n_p, span, min_lag)
                           + worst_pulses(P - rest, heads, tails, 1, span, min_lag))
+    heads, tails = _shorter(heads, tails)
     Lw, (H, C) = P.size, heads.shape
     n_p = min(n_p, Lw)
     out = np.empty((span, C))

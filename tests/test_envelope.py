@@ -94,6 +94,29 @@ def test_worst_placement_of_pulses_is_the_brute_force_maximum(n_p, min_lag, chun
             np.testing.assert_allclose(got[t], best, rtol=1e-12, atol=1e-15)
 
 
+def test_worst_pulses_cut_far_kernel_lags_only_upwards():
+    """A decaying kernel is cut where what follows is at most PULSE_TAIL of it, each dropped
+    lag bounded by that remainder: the bound never falls below the brute-force maximum, and
+    exceeds it by no more than that share."""
+    import itertools
+
+    from mrr_toolkit.loop_kernels import PULSE_TAIL
+
+    rng = np.random.default_rng(5)
+    Lw, H, C, span, n_p = 5, 400, 2, 460, 2
+    P = rng.uniform(0.2, 2.0, Lw)
+    heads = np.exp(-np.arange(H)[:, None] / np.array([[6.0, 15.0]]))
+    tails = np.zeros(C)
+    got = worst_pulses(P, heads, tails, n_p, span, min_lag=1)
+    for t in range(span):
+        best = np.zeros(C)
+        for js in itertools.combinations(range(Lw), n_p):
+            y = sum((P[j] * heads[t - j] if 1 <= t - j < H else np.zeros(C)) for j in js)
+            best = np.maximum(best, y)
+        assert np.all(got[t] >= best * (1 - 1e-12))
+        assert np.all(got[t] <= best + n_p * P.max() * PULSE_TAIL * heads.sum(axis=0) + 1e-15)
+
+
 @pytest.mark.parametrize("n_p,min_lag", [(1, 0), (2, 0), (3, 1), (4, 0)])
 def test_one_full_pulse_and_the_rest_smaller_bounds_every_placement(n_p, min_lag):
     """With ``rest``, one pulse may be P and the others at most rest: the bound holds every
