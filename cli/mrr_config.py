@@ -235,7 +235,7 @@ def _cmd_bounds(args) -> int:
     from mrr_toolkit.tables import format_bounds_table  # what str(report) gives
 
     report = bounds_command(args.config, args.catalog, args.preset, args.target_error, args.rate,
-                            args.json, args.duration)
+                            args.json, args.duration, quiet=args.quiet)
     table = sys.stderr if args.json == "-" else sys.stdout  # stdout holds the JSON
     if not args.quiet:
         table.write(format_bounds_table(report))

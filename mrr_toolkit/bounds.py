@@ -53,6 +53,7 @@ from .gains import PAPER_GAINS, Channel, Gains, auto_gains, epsilon_of, gains_at
 from .gains import robust_gain
 from .gains import lambda_ceiling, loop_gain_ceiling
 from .model import RobotModel
+from .progress import status
 from .property1 import Property1, property1
 from .schema import finite_float
 from .sensor_load import reference_sensor_load
@@ -651,6 +652,8 @@ def _design_on_envelope(problem, robot, i, channels, pairs, triples, M, rate, ta
     def attempt(idx: int, passes: int = MAX_PASSES, give_up: float = math.inf):
         if idx not in tried:
             lam = float(_LAMBDA_FRACTIONS[idx] * lambda_ceiling(rate))
+            status(f"designing {robot.joint_names[i]}: lambda = {lam:.3g} 1/s "
+                   f"(trial {len(tried) + 1})")
             gains = gains_at_lambda(channels, M, lam, rate)
             loop = joint_loop(robot, i, view._replace(gains=gains), variant, index)
             trial = {key: val.copy() for key, val in assumed.items()}

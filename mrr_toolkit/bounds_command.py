@@ -15,7 +15,8 @@ from .tables import format_bounds_table  # noqa: F401 - the table of this comman
 
 def bounds_command(arg: str | None, catalog: str | None, preset: str | None,
                    target_error: float | None, rate: float | None,
-                   json_path: str | None, duration: float | None = None) -> BoundsReport:
+                   json_path: str | None, duration: float | None = None,
+                   quiet: bool = False) -> BoundsReport:
     """Derive the bounds; write the JSON to ``json_path`` when given (``-``: stdout), by the
     rules of :class:`~mrr_toolkit.files.Outputs` (checked before any work).
 
@@ -40,7 +41,9 @@ def bounds_command(arg: str | None, catalog: str | None, preset: str | None,
     if preset == "paper" and target_error is not None:
         raise ConfigError(None, "--preset", "paper", "conflicts with --target-error (which "
                                                     "designs auto gains): give one of them")
-    with Outputs([resolve_config(arg), catalog]) as outputs:
+    from .progress import design_status  # noqa: PLC0415
+
+    with Outputs([resolve_config(arg), catalog]) as outputs, design_status(quiet):
         slot = outputs.file("--json", json_path, "JSON")
         if arg is not None and Path(arg).suffix.lower() == ".urdf":
             if preset == "auto" and target_error is None:

@@ -2,12 +2,19 @@
 
 One bar per command counts the whole of its work, so that it moves to the end and its ETA means
 something: ``verify`` counts the runs (the nominal one and every drawn sample, in fractions of a
-run as their control samples advance), ``report`` the percent of its stages.
+run as their control samples advance), ``report`` the percent of its stages. Before it, an auto
+gain design (whose trials cannot be counted ahead) shows a status line, the joint and lambda it
+is trying (:func:`design_status`), which the command's bar replaces.
 """
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import sys
+
+#: The status line of the gain design, while a command shows one (:func:`design_status`).
+_STATUS: contextvars.ContextVar = contextvars.ContextVar("design_status", default=None)
 
 RUNS_FORMAT = ("{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.0f} runs "
                "[{elapsed}<{remaining}]")
@@ -27,6 +34,8 @@ class Bar:
         total = total / self.per
         if self._bar is None:
             from tqdm import tqdm  # noqa: PLC0415
+
+            _end_status()  # the design is over: this bar takes its place
 
             self._bar = tqdm(total=total, desc=self._desc, file=sys.stderr, leave=False,
                              dynamic_ncols=True, bar_format=self._format)
@@ -73,3 +82,37 @@ class StudyProgress:
     def close(self) -> None:
         if self.bar is not None:
             self.bar.close()
+
+
+@contextlib.contextmanager
+def design_status(quiet: bool = False, stream=None):
+    """While the block runs, :func:`status` texts (the gain design's trials) show on one line
+    of stderr, each replacing the last, with the time elapsed: on a terminal (or ``stream``),
+    never when ``quiet``. The line is cleared at the end, or when a progress bar starts."""
+    out = stream if stream is not None else sys.stderr
+    if quiet or _STATUS.get() is not None or (stream is None and not out.isatty()):
+        yield
+        return
+    from tqdm import tqdm  # noqa: PLC0415
+
+    line = tqdm(total=0, file=out, leave=False, dynamic_ncols=True, bar_format="{desc} [{elapsed}]")
+    token = _STATUS.set(line)
+    try:
+        yield
+    finally:
+        _STATUS.reset(token)
+        line.close()
+
+
+def status(text: str) -> None:
+    """Show ``text`` on the design's status line, if a command shows one."""
+    line = _STATUS.get()
+    if line is not None and not line.disable:
+        line.set_description_str(text, refresh=True)
+
+
+def _end_status() -> None:
+    line = _STATUS.get()
+    if line is not None:
+        line.close()
+        line.disable = True

@@ -7,7 +7,7 @@ from pathlib import Path
 from .errors import ConfigError, LimitError
 from .files import json_text
 from .limits import DRAWS_MAX
-from .progress import runs_bar
+from .progress import design_status, runs_bar
 from .simulate import SimResult
 from .tables import format_verdict  # noqa: F401 - the table of this command
 from .api import scenario_for
@@ -105,8 +105,9 @@ def verify_command(config, catalog, args) -> tuple[Verdict, SimResult]:
                 from .executor import open_executor  # noqa: PLC0415
 
                 executor = open_executor(args.scheduler)
-            verdict, _, run = verify(scenario, samples=args.samples, progress=progress,
-                                     plant=_plant(args.plant), executor=executor)
+            with design_status(getattr(args, "quiet", False)):
+                verdict, _, run = verify(scenario, samples=args.samples, progress=progress,
+                                         plant=_plant(args.plant), executor=executor)
         finally:
             if executor is not None:
                 executor.close()

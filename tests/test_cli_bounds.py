@@ -157,3 +157,25 @@ def test_a_wrong_preset_in_the_file_is_refused_even_where_an_option_overrides_it
     cfg = write_yaml(tmp_path / "typo.yaml", data)
     _one_line_error(run_script(["bounds", str(cfg), "--preset", "paper", "--duration", "1"]),
                     "scenario.gains.preset = 'fast'")
+
+
+def test_an_auto_design_shows_its_trials_on_one_status_line():
+    """An auto design cannot count its trials ahead: it shows the joint and lambda it is trying
+    on one line that each trial rewrites, cleared at the end; nothing when quiet, nothing
+    outside a command that asks for it."""
+    import io
+
+    import mrr_toolkit as mrr
+    from mrr_toolkit.progress import design_status
+
+    scenario = mrr.scenario_for("paper_planar3", target_error=2e-4, duration=2.0)
+    shown = io.StringIO()
+    with design_status(stream=shown):
+        mrr.bounds_for(scenario)
+    text = shown.getvalue()
+    assert "designing j1: lambda = " in text and "designing j3: lambda = " in text
+    assert "\n" not in text and text.endswith("\r")  # one line, cleared
+    quiet = io.StringIO()
+    with design_status(quiet=True, stream=quiet):
+        mrr.bounds_for(scenario)
+    assert quiet.getvalue() == ""
