@@ -12,14 +12,10 @@ import json
 from pathlib import Path
 
 from .errors import ConfigError
-from .limits import current
+from .limits import TIMESTEP_MIN, current
 
 FORMATS = ("mjcf", "mjcf-armature", "urdf-armature", "ros2_control", "srdf")
 
-
-
-#: The shortest simulator step an export writes [s] (1 MHz; less is no simulation).
-TIMESTEP_MIN = 1e-6
 
 def add_export_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``mrr-config export``."""

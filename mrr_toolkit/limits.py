@@ -46,6 +46,7 @@ SENSOR_DELAY_MAX = 1.0  # [s]; also at most the run's duration
 GRAVITY_MAX = 100.0     # [m/s^2] per component (10 g)
 RATE_MIN, RATE_MAX = 1.0, 1e6        # control rate [Hz]
 DURATION_MAX = 1e6      # [s]; the step limit usually bites first
+TIMESTEP_MIN = 1e-6     # [s] an exported simulator step (1 MHz; less is no simulation)
 TARGET_ERROR_MAX = 1.0  # [rad] a wanted tracking bound larger than that is not tracking
 SEED_MAX = 2 ** 32 - 1  # seeds are 32-bit
 DRAWS_MAX = 10_000      # --samples: drawn frictions (each a full simulation)

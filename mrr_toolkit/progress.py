@@ -114,5 +114,4 @@ def status(text: str) -> None:
 def _end_status() -> None:
     line = _STATUS.get()
     if line is not None:
-        line.close()
-        line.disable = True
+        line.close()  # which also disables it: later status texts are dropped
