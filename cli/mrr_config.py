@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import errno
 import os
+import re
 import signal
 import sys
 import threading
@@ -32,7 +33,19 @@ EXIT_CODES_HELP = ("Exit codes: 0 success (verified), 1 verification failed, 2 b
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse with a one-line usage error (``mrr-config verify: error: ...``), exit code 2."""
+    """argparse with a one-line usage error (``mrr-config verify: error: ...``), exit code 2.
+
+    A value that looks like a negative number in any spelling (``-1e0``, ``-2.5E-3``, ``-inf``)
+    is read as the option's value, so that its range check names it; plain argparse knows only
+    ``-1`` and ``-.5`` and calls the rest a missing argument.
+    """
+
+    _NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$",
+                                  re.IGNORECASE)
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = self._NEGATIVE_NUMBER
 
     def error(self, message: str):
         from mrr_toolkit.errors import cut  # noqa: PLC0415

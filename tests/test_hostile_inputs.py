@@ -333,3 +333,13 @@ def test_integer_options_are_read_exactly(text, value):
             int_option(text)
     else:
         assert int_option(text) == value
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--substeps", "-1e0"], "--substeps = -1: must be >= 1"),
+    (["--rate", "-2.5E-3"], "--rate = -0.0025: must be > 0"),
+    (["--rate", "-inf"], "--rate = -inf: expected a finite number"),
+])
+def test_a_negative_number_in_any_spelling_is_an_options_value(cli, args, message):
+    """``-1e0`` is a value, not an unknown option: the range check names it."""
+    _one_line(cli(["verify", *args]), BAD, message)
