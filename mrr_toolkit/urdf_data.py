@@ -97,8 +97,9 @@ def read_urdf_robot(path: Path | str, gravity=(0.0, 0.0, -9.81)) -> UrdfRobot:
     else reads it (:mod:`mrr_toolkit.validate_urdf`).
     """
     from .schema import read_text_input  # noqa: PLC0415
-    from .validate_urdf import (check_against_body, check_gravity, check_structure,  # noqa: PLC0415
-                                datasheet_from_data, refuse_doctype)
+    from .validate_urdf import (  # noqa: PLC0415
+        REBUILD, check_against_body, check_gravity, check_structure, datasheet_from_data,
+        refuse_doctype)
 
     path = Path(path)
     try:
@@ -144,6 +145,13 @@ def read_urdf_robot(path: Path | str, gravity=(0.0, 0.0, -9.81)) -> UrdfRobot:
     if not ids:
         raise InputFileError(path, "<mrr_toolkit> lists no joint module")
     check_module_count(len(ids), len(ids), str(path), "<mrr_toolkit> modules")
+    # Before the body's own checks, which treat a module's rotor link as such by its id: an id
+    # edited in the module data alone is named as that, not as the rotor's thin-disc inertia.
+    joint_names = {joint.get("name") for joint in root.findall("joint")}
+    for joint_id in ids:
+        if joint_id not in joint_names:
+            raise InputFileError(path, f"module {joint_id} of <mrr_toolkit> has no joint "
+                                       f"{joint_id!r} in the URDF body; {REBUILD}")
     body = check_structure(path, root, {f"{i}_rotor" for i in ids})
     check_against_body(path, body, ids, sheets)
     check_parses(path, text)

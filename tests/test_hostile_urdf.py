@@ -39,6 +39,13 @@ def _datasheet(root, index, change):
     element.set("data", json.dumps(entry))
 
 
+def _module_entry(root, index, change):
+    element = list(root.find("mrr_toolkit").iter("module"))[index]
+    entry = json.loads(element.get("data"))
+    change(entry)
+    element.set("data", json.dumps(entry))
+
+
 def _set(element, tag, **attrs):
     for key, value in attrs.items():
         element.find(tag).set(key, value)
@@ -88,6 +95,8 @@ BROKEN = {
     "module data not a mapping": (
         lambda r: list(r.find("mrr_toolkit").iter("module"))[0].set("data", "[1, 2]"),
         "expected"),
+    "module id edited in the module data": (
+        lambda r: _module_entry(r, 1, lambda e: e.update(id="j9")), "has no joint 'j9'"),
     "unknown joint type": (lambda r: _joint(r, "j1").set("type", "screw"), "not one of"),
     "extra movable joint": (lambda r: _joint(r, "j1_flange_fixed").set("type", "continuous"),
                             "not a joint module"),
