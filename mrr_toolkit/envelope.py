@@ -599,7 +599,7 @@ class EnvelopeProblem:
         Ds = Ds / loop.gamma
         # The robust and adaptive terms: u_u's excess, then per friction channel n (n = 0 the
         # viscous one, Y_0 = qd; n >= 1 carry sgn qd), then the coupling channels.
-        U_u, U_c = np.zeros(K), np.zeros(K)
+        U_u, U_c, U_rest = np.zeros(K), np.zeros(K), np.zeros(K)
         U_n, V_n = np.zeros((4, K)), np.zeros((4, K))
         V_c = np.zeros(K)
         if loop.robust:
@@ -613,7 +613,14 @@ class EnvelopeProblem:
                     U_n[nn] = rho_n * Ybar[nn] * np.minimum(1.0, Ybar[nn] * Ar / eps_n)
             rho_1, eps_1 = loop.robust_p[1]
             if rho_1 > 0 and math.isfinite(eps_1):  # its linear part is in the loop (_kappa)
-                U_n[1] = rho_1 / eps_1 * np.where(crosses, Ar, np.maximum(0.0, Ar - eps_1))
+                U_n[1] = rho_1 / eps_1 * np.maximum(0.0, Ar - eps_1)
+                # In a sample that starts at rest (qd_k = 0, Y_1 = 0) the channel is 0, so it
+                # differs from its linear part by kappa_1 r_k, and there e_dot_k = -qd_d(t_k):
+                # |r_k| <= |qd_d(t_k)| + lambda |e_k|. Only the samples that hold a pulse
+                # can start at rest (pulse_counts): it rides on them (joint_pass).
+                U_rest = rho_1 / eps_1 * np.where(
+                    crosses, np.minimum(Ar, np.abs(self.qd_k[:, i]) + loop.lam * A["e"][i]),
+                    0.0)
             for w, rho_c, eps_c in loop.robust_c:
                 if math.isfinite(eps_c):
                     U_c += rho_c * w * np.minimum(1.0, w * Ar / eps_c)
@@ -646,7 +653,7 @@ class EnvelopeProblem:
         W = (F + C + Ds + U + V + ref) / Mt
         terms = {name: float(np.max(x / Mt)) for name, x in (
             ("friction", F), ("stiction_pulse", P), ("coupling", C), ("sensor", Ds),
-            ("robust_terms", U), ("adaptive_terms", V), ("reference", ref + 0 * F))}
+            ("robust_terms", U + U_rest), ("adaptive_terms", V), ("reference", ref + 0 * F))}
         terms.update({name: float(np.max(x / (loop.gamma * Mt))) for name, x in parts.items()})
         ok = ~crosses
         visc = Fv + U_n[0] + V_n[0]
@@ -654,7 +661,8 @@ class EnvelopeProblem:
         W_s = (visc + sign + U_u + U_c + V_c) / Mt
         F_s = (Fv + np.where(ok, Fs, 0.0)) / Mt  # the friction mismatch's smooth share
         D0, D1 = self._increments(i, loop, A, ok, Ybar, sign, Mt, U_u, U_n[1])
-        return W, P / Mt, Ybar, terms, F / Mt, (W_s, D0, D1, F_s), hat_extra, Fs / Mt
+        return (W, P / Mt, Ybar, terms, F / Mt, (W_s, D0, D1, F_s), hat_extra, Fs / Mt,
+                U_rest / Mt)
 
     def _increments(self, i, loop, A, ok, Ybar, sign, Mt, U_u, U_1) -> tuple:
         """(D0, D1) (K,) [rad/s^2]: bounds on the increments of the disturbance's smooth share
@@ -824,7 +832,7 @@ class EnvelopeProblem:
 
     def joint_pass(self, i: int, loop: JointLoop, A: dict) -> JointEnvelope:
         """Joint i's envelope under the assumed envelopes ``A`` of every joint."""
-        W, P_full, _, terms, Fn, (Ws, D0, D1, Fn_s), hat_extra, F_sign = \
+        W, P_full, _, terms, Fn, (Ws, D0, D1, Fn_s), hat_extra, F_sign, U_rest = \
             self.disturbance(i, loop, A)
         K, S = self.K, self.substeps
         windows = _runs(P_full > 0)
@@ -839,11 +847,14 @@ class EnvelopeProblem:
         in_window = P_full > 0
         P = np.where(in_window, np.maximum(P_full - F_sign, 0.0), 0.0)
         P_rest = np.where(in_window, np.maximum(P_rest - F_sign, 0.0), 0.0)
+        # A sample that starts at rest holds a pulse (pulse_counts): the Coulomb channel's
+        # U_rest (disturbance) rides on every counted pulse, of either sign.
+        U_rest = np.where(in_window, U_rest, 0.0)
         every = np.zeros(K, bool)  # windows whose every sample holds a pulse: P joins W
         for (a, b), n_p in zip(windows, counts):
             every[a:b] = n_p >= b - a
         direct = Fn + np.where(every, P, 0.0)  # what acts within the sample itself
-        W = W + np.where(every, P, 0.0)
+        W = W + np.where(every, P + U_rest, 0.0)
         Wr = W - Ws  # what is bounded by its size alone
         E, Ed, Ea, R = np.empty((K, S)), np.empty((K, S + 1)), np.empty((K, S)), np.empty(K)
         Dd = np.empty((K, S))
@@ -925,14 +936,18 @@ class EnvelopeProblem:
                              for q in range(5)]
                     tails = [np.array([g[1] for g in dist[q]]) if q != 3
                              else np.array([dist[3][1]]) for q in range(5)]
+                unsigned = unsigned_e = 0.0
                 if n_p < b - a:
                     span = k1 - lo
-                    rest = P_rest[lo:hi]
+                    rest = P_rest[lo:hi] + U_rest[lo:hi]
+                    top = P[lo:hi] + U_rest[lo:hi]
 
-                    def pulses(q, min_lag=0, span=span, rest=rest, n_p=n_p, lo=lo, hi=hi):
+                    def pulses(q, min_lag=0, span=span, rest=rest, top=top, n_p=n_p, lo=lo,
+                               hi=hi):
                         """At most one pulse of P and n_p - 1 of P_rest, at the worst
-                        samples (pulse_counts: the first zero's sample, then at rest)."""
-                        return worst_pulses(P[lo:hi], heads[q], tails[q], n_p, span, min_lag,
+                        samples (pulse_counts: the first zero's sample, then at rest), each
+                        with U_rest."""
+                        return worst_pulses(top, heads[q], tails[q], n_p, span, min_lag,
                                             rest=rest)
 
                     for q, x in enumerate((E, Ed, Ea, R, Dd)):
@@ -946,6 +961,11 @@ class EnvelopeProblem:
                     own = pulses(2, min_lag=1)
                     Enf[lo:k1] += own
                     own = own[:hi - lo]
+                    if np.any(U_rest[lo:hi] > 0):  # of unknown sign: by its size below
+                        unsigned = worst_pulses(U_rest[lo:hi], heads[2], tails[2], n_p,
+                                                hi - lo, 1)
+                        unsigned_e = worst_pulses(U_rest[lo:hi], heads[0], tails[0], n_p,
+                                                  hi - lo, 0)
                 elif b - a <= MAX_PULSE_WINDOW:  # the window's pulses are in W: their share
                     own = pulse_response(P[lo:hi], kernel_heads(dist[2], hi - lo, 1))
                     own_e[(a, b)] = pulse_response(P[lo:hi], kernel_heads(dist[0], hi - lo, 0))
@@ -958,11 +978,11 @@ class EnvelopeProblem:
                 # input by its size, as in Enf.
                 if pos is None:
                     pos, neg = self.adverse_kernels(i, loop, seg)
-                Eadv[lo:hi] = (np.maximum(Enf[lo:hi] - own, 0.0)
+                Eadv[lo:hi] = (np.maximum(Enf[lo:hi] - own, 0.0) + unsigned
                                + pulse_response(P[lo:hi], pos[:hi - lo]))
                 # and s1 e, which decides whether the held command can stay within the static
                 # limit: the window's pulses lower it but through e's negative part
-                Eadv_e[lo:hi] = (np.maximum(E[lo:hi] - own_e[(a, b)], 0.0)
+                Eadv_e[lo:hi] = (np.maximum(E[lo:hi] - own_e[(a, b)], 0.0) + unsigned_e
                                  + pulse_response(P[lo:hi], neg[:hi - lo]))
         # Kicks within substeps (a reversal located inside a plant step): their size in the
         # sample itself, then the loop's response from the next sample on.
