@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from scipy.ndimage import maximum_filter1d
 from scipy.signal import oaconvolve
 
 #: Values [-] the worst placement of pulses forms at a time (about 32 MB).
@@ -176,6 +177,80 @@ def _shorter(heads: np.ndarray, tails: np.ndarray) -> tuple:
     return heads[:cut], rest[cut]
 
 
+#: :func:`worst_pulses` bounds a row from the one before where the kernel's non-increasing
+#: upper envelope is within this share of it (and the window has passed), selecting anew
+#: every ``DECAY_BLOCK`` rows.
+DECAY_TOLERANCE = 1e-3
+DECAY_BLOCK = 32
+
+
+def _select(vals: np.ndarray, n_p: int) -> np.ndarray:
+    """The sum of the n_p largest along the last axis (a partition, not a sort)."""
+    Lw = vals.shape[-1]
+    if n_p >= Lw:
+        return vals.sum(axis=-1)
+    if n_p == 1:
+        return vals.max(axis=-1)
+    return np.partition(vals, Lw - n_p, axis=-1)[..., Lw - n_p:].sum(axis=-1)
+
+
+def _window_view(G: np.ndarray, Lw: int) -> np.ndarray:
+    """(near, C, Lw): row t holds G at lags t - Lw + 1 .. t (0 before lag 0), no copies."""
+    ext = np.concatenate([np.zeros((Lw - 1, G.shape[1])), G])
+    return np.lib.stride_tricks.sliding_window_view(ext, Lw, axis=0)
+
+
+def _top_rows(G: np.ndarray, P: np.ndarray, n_p: int, t0: int, t1: int, out: np.ndarray):
+    """Rows t0 .. t1 - 1 (into ``out[:t1 - t0]``) of the sum of the n_p largest P_j G(t - j)
+    over the window's samples j (G (near, C) by lag, 0 before lag 0)."""
+    Lw, C = P.size, G.shape[1]
+    view = _window_view(G, Lw)
+    weights = P[::-1][None, None, :]
+    rows = max(1, PULSE_CHUNK // max(1, Lw * C))
+    for r0 in range(t0, t1, rows):
+        top = _select(view[r0:min(r0 + rows, t1)] * weights, n_p)
+        out[r0 - t0:r0 - t0 + top.shape[0]] = top
+
+
+def _decay_start(G: np.ndarray, Lw: int) -> tuple[np.ndarray, int]:
+    """(G_up, row): G's non-increasing upper envelope (max over the lags from each on), and
+    the first output row from which every lag the window spans lies where G_up is within
+    ``DECAY_TOLERANCE`` of G, one window later (where the chain of :func:`_decay_rows`
+    starts)."""
+    G_up = np.maximum.accumulate(G[::-1], axis=0)[::-1]
+    # where the last row (the cut kernel's tail sum, or its last lag) sets G_up, a row is at
+    # most that: the chain keeps it there, loose or not
+    floor = G[-1][None, :]
+    loose = np.any((G_up > (1.0 + DECAY_TOLERANCE) * G) & (G_up > floor), axis=1)
+    tight_from = int(np.flatnonzero(loose)[-1]) + 1 if loose.any() else 0
+    return G_up, tight_from + 2 * Lw - 1
+
+
+def _decay_rows(G_up: np.ndarray, P: np.ndarray, n_p: int, t0: int, t1: int) -> np.ndarray:
+    """(t1 - t0, C) bound on rows t0 .. t1 - 1 from the kernel's decay.
+
+    Every choice of pulses at row t + 1 is the same choice at row t with each lag l one
+    longer, which multiplies its term by q(l) = G_up(l + 1) / G_up(l) <= 1; so row t + 1 is at
+    most row t times the largest q over the lags row t spans (t - Lw + 1 .. t). Each block of
+    ``DECAY_BLOCK`` rows starts from the selection, with G_up, at the row before it. A kernel
+    that decays geometrically gives the exact value."""
+    Lw, C = P.size, G_up.shape[1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        q = np.where(G_up[1:] > 0, G_up[1:] / G_up[:-1], 0.0)     # (near - 1, C), lag l
+    q = np.nan_to_num(q, nan=1.0, posinf=1.0)
+    qs = np.concatenate([np.ones((Lw - 1, C)), q])[t0 - 1:t1 + Lw - 2]
+    # rho[k]: max q over the lags of row t0 - 1 + k (a centred running max, shifted)
+    rho = maximum_filter1d(qs, size=Lw, axis=0, mode="nearest")[Lw // 2:Lw // 2 + t1 - t0]
+    rho = np.minimum(rho, 1.0)
+    n_rows, R = t1 - t0, DECAY_BLOCK
+    blocks = -(-n_rows // R)
+    anchors = t0 - 1 + R * np.arange(blocks)
+    base = _select(_window_view(G_up, Lw)[anchors] * P[::-1][None, None, :], n_p)  # (b, C)
+    rho = np.concatenate([rho, np.ones((blocks * R - n_rows, C))]).reshape(blocks, R, C)
+    out = base[:, None, :] * np.cumprod(rho, axis=1)
+    return out.reshape(blocks * R, C)[:n_rows] * (1.0 + 1e-9)
+
+
 def worst_pulses(P: np.ndarray, heads: np.ndarray, tails: np.ndarray, n_p: int, span: int,
                  min_lag: int = 0, rest: np.ndarray | None = None) -> np.ndarray:
     """(span, C) bound on the response to at most ``n_p`` pulses, one sample each, at any of
@@ -204,19 +279,13 @@ def worst_pulses(P: np.ndarray, heads: np.ndarray, tails: np.ndarray, n_p: int, 
     lags = np.arange(near)
     G = np.concatenate([heads, tails[None, :]])[np.minimum(lags, H)]
     G[lags < min_lag] = 0.0
-    ext = np.concatenate([np.zeros((Lw - 1, C)), G])
-    view = np.lib.stride_tricks.sliding_window_view(ext, Lw, axis=0)   # (near, C, Lw)
-    weights = P[::-1][None, None, :]
-    rows = max(1, PULSE_CHUNK // max(1, Lw * C))
-    for t0 in range(0, near, rows):
-        vals = view[t0:t0 + rows] * weights
-        if n_p >= Lw:
-            top = vals.sum(axis=2)
-        elif n_p == 1:
-            top = vals.max(axis=2)
-        else:  # the n_p largest per output: a partition, not a sort
-            top = np.partition(vals, Lw - n_p, axis=2)[:, :, Lw - n_p:].sum(axis=2)
-        out[t0:t0 + top.shape[0]] = top
+    # Far from the window the kernel decays: there a row is bounded from the one before
+    # (_decay_rows), not selected anew. Exact up to where that starts.
+    G_up, start = _decay_start(G, Lw)
+    exact = min(near, start)
+    _top_rows(G, P, n_p, 0, exact, out)
+    if exact < near:
+        out[exact:near] = _decay_rows(G_up, P, n_p, exact, near)
     out[near:] = n_p * float(P.max()) * tails[None, :]
     return out
 

@@ -117,6 +117,40 @@ def test_worst_pulses_cut_far_kernel_lags_only_upwards():
         assert np.all(got[t] <= best + n_p * P.max() * PULSE_TAIL * heads.sum(axis=0) + 1e-15)
 
 
+@pytest.mark.parametrize("decay, n_p", [(0.02, 3), (0.05, 1), (0.005, 6)])
+def test_far_rows_of_the_worst_pulses_are_chained_upwards_and_nearly_exact(decay, n_p,
+                                                                          monkeypatch):
+    """Far from the window a row is bounded from the one before by the kernel's decay (not
+    selected anew): never below the exact selection at any row, whatever the pulses; within
+    1 % of it wherever the response is above 1e-3 of its peak for pulses of nearly one size
+    (as a window's are); and exactly the selection for a geometric kernel."""
+    from mrr_toolkit import loop_kernels
+
+    rng = np.random.default_rng(17)
+    Lw, H, C = 12, 3000, 2
+    lag = np.arange(H)[:, None]
+    rates = np.array([[decay, 2.5 * decay]])
+    # a sampled loop's |impulse response|: a zero crossing, a peak, then a slow decay
+    loop = np.abs((1.0 - 3.0 * rates * lag) * np.exp(-rates * lag))
+    geometric = np.exp(-rates * lag)
+    assert np.all(loop_kernels._decay_start(loop, Lw)[1] < H)  # the chain runs
+
+    def both(P, heads):
+        monkeypatch.setattr(loop_kernels, "DECAY_TOLERANCE", 1e-3)
+        got = worst_pulses(P, heads, np.zeros(C), n_p, H + Lw, min_lag=1)
+        monkeypatch.setattr(loop_kernels, "DECAY_TOLERANCE", -1.0)  # every row selected
+        exact = worst_pulses(P, heads, np.zeros(C), n_p, H + Lw, min_lag=1)
+        return got, exact, exact > 1e-3 * exact.max(axis=0)
+
+    got, exact, _ = both(rng.uniform(0.2, 2.0, Lw), loop)
+    assert np.all(got >= exact * (1 - 1e-12))
+    got, exact, seen = both(1.0 + 0.05 * rng.uniform(size=Lw), loop)
+    assert np.all(got >= exact * (1 - 1e-12))
+    assert np.all(got[seen] <= exact[seen] * 1.01)
+    got, exact, seen = both(rng.uniform(0.2, 2.0, Lw), geometric)
+    np.testing.assert_allclose(got[seen], exact[seen], rtol=1e-8)
+
+
 @pytest.mark.parametrize("n_p,min_lag", [(1, 0), (2, 0), (3, 1), (4, 0)])
 def test_one_full_pulse_and_the_rest_smaller_bounds_every_placement(n_p, min_lag):
     """With ``rest``, one pulse may be P and the others at most rest: the bound holds every
