@@ -757,7 +757,7 @@ class EnvelopeProblem:
         return tuple(out)
 
     def pulse_counts(self, i: int, loop: JointLoop, A: dict, windows, W, P, Fn,
-                     hat_extra=None) -> list:
+                     hat_extra=None, U_rest=None) -> list:
         """Per reversal window (a, b), how many of its samples can hold a stiction pulse.
 
         A pulse acts in sample k only if the velocity has a zero in it (module docstring).
@@ -774,6 +774,12 @@ class EnvelopeProblem:
         (:func:`signed_parts`), which is nearly 0 over a window (the loop first pushes
         back); every other input counts by its size. The first-exit argument of the fixed
         point covers the circularity: ``edd_adv`` is an assumed envelope like the others.
+
+        ``edd_adv`` bounds a sample that starts moving. In one that starts at rest the Coulomb
+        channel's robust term is 0, not its linear part: that ``U_rest`` (at most (rho_1 /
+        eps_p1) (|qd_d(t_k)| + lambda |e_k|) [rad/s^2], joint_pass) joins the drive there, and
+        there it need only not break the joint away backwards: ``|qdd_d|min - edd_adv - U_rest
+        > (rho_f - f_c - f_s) / (M + mu0)`` (the static limit low in the datasheet).
 
         Then a joint moving with s1 and its controller's friction of sign s1 accelerates away
         from zero; one at rest at t_k (hat f = 0) breaks away only towards
@@ -821,7 +827,9 @@ class EnvelopeProblem:
                 counts.append(1)
                 continue
             g = gamma[a:b]
-            if not (np.all(g > Fn[a:b] - spec.rho_f / Mt[a:b]) and np.all(
+            rest = g - (U_rest[a:b] if U_rest is not None else 0.0)
+            if not (np.all(g > Fn[a:b] - spec.rho_f / Mt[a:b])
+                    and np.all(rest > (spec.rho_f - static_min) / Mt[a:b]) and np.all(
                     hat_f_max[a:b] <= static_min + Mt[a:b] * g)):
                 counts.append(b - a)
                 continue
@@ -836,7 +844,7 @@ class EnvelopeProblem:
             self.disturbance(i, loop, A)
         K, S = self.K, self.substeps
         windows = _runs(P_full > 0)
-        counts = self.pulse_counts(i, loop, A, windows, W, P_full, Fn, hat_extra)
+        counts = self.pulse_counts(i, loop, A, windows, W, P_full, Fn, hat_extra, U_rest)
         # Of a window's counted pulses only the first zero's can be the whole P (the model's
         # old sign against the truth); at rest (qd_k = 0) the model's sign part is 0 and the
         # true one holds the joint within the static limit: P_rest (pulse_counts). Either is
@@ -961,6 +969,8 @@ class EnvelopeProblem:
                     own = pulses(2, min_lag=1)
                     Enf[lo:k1] += own
                     own = own[:hi - lo]
+                    # U_rest acts only in a sample that starts at rest, and Enf bounds the
+                    # samples that start moving (pulse_counts checks the others with it)
                     if np.any(U_rest[lo:hi] > 0):  # of unknown sign: by its size below
                         unsigned = worst_pulses(U_rest[lo:hi], heads[2], tails[2], n_p,
                                                 hi - lo, 1)
