@@ -145,14 +145,18 @@ def read_urdf_robot(path: Path | str, gravity=(0.0, 0.0, -9.81)) -> UrdfRobot:
     if not ids:
         raise InputFileError(path, "<mrr_toolkit> lists no joint module")
     check_module_count(len(ids), len(ids), str(path), "<mrr_toolkit> modules")
-    # Before the body's own checks, which treat a module's rotor link as such by its id: an id
-    # edited in the module data alone is named as that, not as the rotor's thin-disc inertia.
+    # An id edited in the module data alone is named as that.
     joint_names = {joint.get("name") for joint in root.findall("joint")}
     for joint_id in ids:
         if joint_id not in joint_names:
             raise InputFileError(path, f"module {joint_id} of <mrr_toolkit> has no joint "
                                        f"{joint_id!r} in the URDF body; {REBUILD}")
-    body = check_structure(path, root, {f"{i}_rotor" for i in ids})
+    # A rotor is the child of a mimic joint (the body's own structure, whatever the module
+    # data says): so an edit of the module data is named by the comparison below, not taken
+    # for the rotor's thin-disc inertia.
+    rotors = {joint.find("child").get("link") for joint in root.findall("joint")
+              if joint.find("mimic") is not None and joint.find("child") is not None}
+    body = check_structure(path, root, rotors)
     check_against_body(path, body, ids, sheets)
     check_parses(path, text)
     if block.get("gravity") is not None:

@@ -375,6 +375,13 @@ def check_against_body(path, body: dict, ids: list[str], sheets: list[JointModul
                       f"{d.link.mass:g} kg")
     for name, joint in joints.items():
         if joint.get("type") in _MOVABLE and name not in expected:
+            mimic = joint.find("mimic")
+            if mimic is not None and mimic.get("joint") in joints \
+                    and mimic.get("joint") not in expected:  # a module's rotor: name the module
+                name = mimic.get("joint")
+                _fail(path, f"joint {cut(name, 60)} (with its rotor joint) has no module data "
+                            f"in <mrr_toolkit>: the analysis would not know its data; "
+                            f"{REBUILD}")
             _fail(path, f"joint {cut(name, 60)} is a {joint.get('type')} joint but not a joint "
                         f"module of <mrr_toolkit>: the analysis would not know its data; "
                         f"{REBUILD}")

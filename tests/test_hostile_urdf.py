@@ -97,6 +97,12 @@ BROKEN = {
         "expected"),
     "module id edited in the module data": (
         lambda r: _module_entry(r, 1, lambda e: e.update(id="j9")), "has no joint 'j9'"),
+    "module id edited to another joint of the body": (
+        lambda r: _module_entry(r, 1, lambda e: e.update(id="j2_rotor_joint")),
+        "joint module j2_rotor_joint has no rotor joint"),
+    "module data of one joint deleted": (
+        lambda r: r.find("mrr_toolkit").remove(list(r.find("mrr_toolkit").iter("module"))[1]),
+        "joint j2 (with its rotor joint) has no module data"),
     "unknown joint type": (lambda r: _joint(r, "j1").set("type", "screw"), "not one of"),
     "extra movable joint": (lambda r: _joint(r, "j1_flange_fixed").set("type", "continuous"),
                             "not a joint module"),
