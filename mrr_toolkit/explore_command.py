@@ -19,7 +19,7 @@ def explore_command(args) -> int:
     one of them failed its verification)."""
     from .executor import open_executor  # noqa: PLC0415
     from .explore.journal import folder_lock  # noqa: PLC0415
-    from .explore.page import output_files, owned_files  # noqa: PLC0415
+    from .explore.page import output_files, owned_files, written_by_explore  # noqa: PLC0415
     from .explore.run import explore  # noqa: PLC0415
     from .explore.spec import load_spec  # noqa: PLC0415
     from .files import Outputs  # noqa: PLC0415
@@ -39,7 +39,7 @@ def explore_command(args) -> int:
         raise OutputFileError(folder, f"-o: folder {folder.parent} does not exist")
     with Outputs([args.spec, spec.catalog_path]) as outputs:
         slot = outputs.folder("-o", args.output, "exploration",
-                              owned_files(spec.verify.best, folder))
+                              owned_files(spec.verify.best, folder), written_by_explore)
         executor = open_executor(args.scheduler, args.workers)  # bad options: no folder made
         real = Path(os.path.realpath(folder))  # a symlink is written through to its target
         created = not real.exists()

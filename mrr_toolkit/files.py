@@ -121,6 +121,10 @@ def _toolkit_files() -> list[Path]:
     return [root / "catalog.yaml", *root.glob("robots/*.yaml"), *root.glob("modules/*")]
 
 
+#: Bytes of an existing output folder member read to tell whether this toolkit wrote it.
+FOREIGN_HEAD = 4096
+
+
 class Outputs:
     """The outputs of one command, declared before the work and committed together after it.
 
@@ -149,10 +153,28 @@ class Outputs:
             return None
         return self._declare(option, str(path), what, folder=False, owned=())
 
-    def folder(self, option: str, path: str, what: str, owned) -> _Slot:
+    def folder(self, option: str, path: str, what: str, owned, ours=None) -> _Slot:
         """Declare an output folder whose files named ``owned`` (relative paths) the command may
-        replace; nothing else in it is touched."""
-        return self._declare(option, str(path), what, folder=True, owned=owned)
+        replace; nothing else in it is touched. ``ours(name, head)``, given, tells from a
+        member's name and first bytes whether this toolkit wrote it: one that exists and was
+        not is refused (a user's file of that name is never replaced)."""
+        slot = self._declare(option, str(path), what, folder=True, owned=owned)
+        if ours is not None:
+            real = Path(os.path.realpath(path))
+            for name in sorted(owned):
+                member = real / name
+                if not member.is_file():
+                    continue  # missing (written new), or not a file (refused at commit)
+                try:
+                    with open(member, "rb") as fh:
+                        head = fh.read(FOREIGN_HEAD)
+                except OSError:
+                    head = b""
+                if not ours(name, head):
+                    raise OutputFileError(path, f"{option}: {name} in it exists and was not "
+                                                f"written by mrr-config: it is not replaced; "
+                                                f"move it away or give another folder")
+        return slot
 
     def _declare(self, option, given, what, folder, owned) -> _Slot:
         def fail(reason):

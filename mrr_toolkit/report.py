@@ -606,10 +606,24 @@ def owned_files() -> frozenset:
     return frozenset({*REPORT_FILES, VIEW_FILE} | _owned_figure_names())
 
 
+#: What the first bytes of each kind of report file hold when this toolkit wrote it.
+_SIGNATURES = {"report.md": (b"# Bound report:",), "report.json": (b'"report_version"',),
+               "report.html": (b"<title>Bound report:",),
+               VIEW_FILE: (b"mrr-toolkit viewer",), ".svg": (b"<g id=\"figure_1\">",)}
+
+
+def written_by_report(name: str, head: bytes) -> bool:
+    """Whether a report folder's member ``name`` whose first bytes are ``head`` is one a report
+    wrote (so it may be replaced)."""
+    marks = _SIGNATURES.get(name) or _SIGNATURES[".svg" if name.endswith(".svg") else name]
+    return any(mark in head for mark in marks)
+
+
 def declare_report_dir(outputs: Outputs, option: str, out_dir: Path | str):
-    """Declare the report folder ``out_dir`` as an output of ``outputs`` (checked now)."""
+    """Declare the report folder ``out_dir`` as an output of ``outputs`` (checked now); a
+    member of it that a report did not write is refused, never replaced."""
     check_output_dir(out_dir)
-    return outputs.folder(option, str(out_dir), "report", owned_files())
+    return outputs.folder(option, str(out_dir), "report", owned_files(), written_by_report)
 
 
 def write_report(report: Report, out_dir: Path | str, inputs=()) -> list[Path]:

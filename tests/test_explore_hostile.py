@@ -187,3 +187,25 @@ def test_a_read_only_journal_is_never_replaced(tmp_path, spec):
             assert journal.read_bytes() == before
     finally:
         journal.chmod(0o644)
+
+
+@pytest.mark.parametrize("name", ["explore.html", "explore.json", "candidates.csv",
+                                  "front.png"])
+def test_a_users_file_of_an_output_name_is_refused_not_replaced(tmp_path, spec, name):
+    """A file where an exploration writes one of its outputs, which no exploration wrote
+    (its first bytes say so), is never replaced: one line before any work, the file kept."""
+    out = tmp_path / "mine"
+    (out / "configs").mkdir(parents=True)
+    (out / name).write_text("my own\n", encoding="utf-8")
+    r = run_script(["explore", str(spec), "-o", str(out), "--workers", "1"])
+    _one_line_refusal(r, name, "was not written by mrr-config")
+    assert (out / name).read_text(encoding="utf-8") == "my own\n"
+    assert not (out / "journal.csv").exists()
+
+
+def test_an_explorations_own_outputs_are_replaced_by_the_next_run(tmp_path, spec):
+    out = tmp_path / "again"
+    for _ in range(2):
+        r = run_script(["explore", str(spec), "-o", str(out), "--workers", "1", "--fresh"],
+                       timeout=300)
+        assert r.code in (0, 1), r.err

@@ -49,13 +49,28 @@ def test_a_fifo_in_the_report_folder_is_not_replaced(cli, tmp_path):
 
 def test_a_symlink_in_the_report_folder_is_written_through(cli, tmp_path):
     target = tmp_path / "elsewhere.md"
-    target.write_text("keep\n")
+    target.write_text("# Bound report: an older one\n")
     out = tmp_path / "r"
     out.mkdir()
     (out / "report.md").symlink_to(target)
     assert cli(["report", "-o", str(out), "--duration", "0.2"]).code == 0
     assert (out / "report.md").is_symlink()
-    assert target.read_text().startswith("# Bound report")
+    assert target.read_text().startswith("# Bound report: paper_planar3")
+
+
+@pytest.mark.parametrize("name, text", [("report.md", "my notes\n"), ("view.html", "<html>"),
+                                        ("report.json", '{"mine": 1}\n'),
+                                        ("figures/tracking.svg", "<svg/>")])
+def test_a_users_file_of_a_report_name_is_refused_not_replaced(cli, tmp_path, name, text):
+    """A file in the report folder that a report did not write (its first bytes say so) is
+    never replaced: the command refuses in one line, before any work, and writes nothing."""
+    out = tmp_path / "r"
+    (out / "figures").mkdir(parents=True)
+    (out / name).write_text(text)
+    _one_line(cli(["verify", "--duration", "0.2", "--report", str(out)]), name,
+              "was not written by mrr-config")
+    assert (out / name).read_text() == text
+    assert sorted(str(p.relative_to(out)) for p in out.rglob("*") if p.is_file()) == [name]
 
 
 def test_two_outputs_that_are_hard_links_of_one_file_are_refused(cli, tmp_path):

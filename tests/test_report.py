@@ -471,8 +471,9 @@ def test_existing_folder_keeps_other_files(built, tmp_path):
     (out / "figures").mkdir(parents=True)
     (out / "notes.txt").write_text("mine\n", encoding="utf-8")
     (out / "figures" / "mine.png").write_bytes(b"\x89PNG")
-    (out / "figures" / "sweep_ripple.svg").write_text("<svg/>", encoding="utf-8")  # the report's
-    (out / "report.html").write_text("old", encoding="utf-8")
+    (out / "figures" / "sweep_ripple.svg").write_text(  # the report's own (matplotlib's)
+        '<svg>\n <g id="figure_1">\n </g>\n</svg>\n', encoding="utf-8")
+    (out / "report.html").write_text("<html><title>Bound report: old</title>", encoding="utf-8")
     write_report(built, out)
     assert (out / "notes.txt").read_text(encoding="utf-8") == "mine\n"
     assert (out / "figures" / "mine.png").read_bytes() == b"\x89PNG"
@@ -493,10 +494,10 @@ def test_a_failure_while_writing_leaves_no_half_report(built, tmp_path, monkeypa
     assert list(tmp_path.iterdir()) == []
     old = tmp_path / "old"
     old.mkdir()
-    (old / "report.json").write_text("{}", encoding="utf-8")
+    (old / "report.json").write_text('{"report_version": 0}', encoding="utf-8")
     with pytest.raises(RuntimeError):
         report_module.write_report(built, old)
-    assert _listing(tmp_path) == {"old": None, "old/report.json": b"{}"}
+    assert _listing(tmp_path) == {"old": None, "old/report.json": b'{"report_version": 0}'}
 
 
 def test_progress_bar_only_on_a_terminal(built, tmp_path, monkeypatch, capsys):

@@ -53,6 +53,21 @@ def owned_files(best: int, folder: Path | None = None) -> list[str]:
     return names
 
 
+def written_by_explore(name: str, head: bytes) -> bool:
+    """Whether an exploration folder's member ``name`` whose first bytes are ``head`` is one an
+    exploration wrote (so a run may replace it); a user's file of that name is not."""
+    if name == "candidates.csv":
+        return head.startswith(",".join(CandidateResult.columns()[:3]).encode())
+    if name == "explore.json":
+        return head.lstrip().startswith(b"{") and b'"spec": {' in head[:40]
+    if name == "explore.html":
+        return b"<title>Exploration " in head
+    if name == "front.png":
+        return head.startswith(b"\x89PNG") and b"Matplotlib" in head
+    first = head.split(b"\n", 1)[0]
+    return first.startswith(b"# ") and _CONFIG_MARK.encode() in first
+
+
 def _config_text(row: CandidateResult) -> str:
     import yaml  # noqa: PLC0415
 
