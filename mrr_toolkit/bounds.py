@@ -730,10 +730,10 @@ def _quote(ceiling) -> float:
 def _unreachable(joint: str, rate: float, target: float, reach: float) -> InfeasibleError:
     """The error for a target that no lambda up to the ceiling certifies."""
     if math.isfinite(reach):
-        hint = (f"the smallest target the whole robot is certified for at {rate:g} Hz is "
-                f"{_round_up(reach):.2g} rad (every joint at lambda = {lambda_ceiling(rate):g} "
-                "1/s): ask for that or more, raise the control rate, or use modules with "
-                "narrower friction ranges")
+        hint = (f"the whole robot is certified for {_round_up(reach):.2g} rad at {rate:g} Hz "
+                f"with every joint at lambda = {lambda_ceiling(rate):g} 1/s (the smallest "
+                "target it can meet is at most that): ask for that or more, raise the control "
+                "rate, or use modules with narrower friction ranges")
     else:
         hint = (f"no certificate covers this robot at {rate:g} Hz even at lambda = "
                 f"{lambda_ceiling(rate):g} 1/s")

@@ -382,8 +382,8 @@ def test_a_zero_stiction_nominal_gets_a_finite_certified_bound(tmp_path):
 
 def test_a_wide_friction_range_on_small_modules_verifies_at_the_target_it_quotes(tmp_path):
     """The datasheet of the report: three act_medium modules, nominal at the low end of a
-    wide range. No certificate reaches 1 mrad at 1 kHz: the design says so in one line with the
-    smallest target the whole robot is certified for, and that target verifies, the run inside
+    wide range. No certificate reaches 1 mrad at 1 kHz: the design says so in one line with a
+    target the whole robot is certified for, and that target verifies, the run inside
     its envelope (it once passed against an unsound 1 mrad bound, then had no certificate)."""
     fr = {"nominal": {"b": 0.01, "f_c": 0.005, "f_s": 0.003, "f_tau": 150},
           "range": {"b": [0.01, 0.2], "f_c": [0.004, 0.006], "f_s": [0.002, 0.004],
@@ -396,7 +396,7 @@ def test_a_wide_friction_range_on_small_modules_verifies_at_the_target_it_quotes
             "scenario": {"duration": 2.0, "gains": {"preset": "auto", "target_error": 1e-3}}}
     r = run_script(["verify", str(write_yaml(tmp_path / "legit.yaml", data))])
     assert r.code == 2, r.out + r.err
-    quoted = re.search(r"certified for at 1000 Hz is ([0-9.e-]+) rad", r.err)
+    quoted = re.search(r"whole robot is certified for ([0-9.e-]+) rad at 1000 Hz", r.err)
     assert quoted, r.err
     target = float(quoted.group(1))
     assert 1e-3 < target < 0.05
