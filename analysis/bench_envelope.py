@@ -1,6 +1,6 @@
 """Benchmark: the certified envelope of an auto design, far rows of the pulses chained vs. selected.
 
-``python analysis/bench_envelope.py [--robot paper_planar3] [--target 0.05]``: designs the gains
+``python analysis/bench_envelope.py [--robot paper_planar3] [--target 0.05] [--repeats 1]``: designs the gains
 for ``--target`` [rad] on the envelope (``mrr-config bounds --preset auto --target-error``) twice
 in one process: as shipped, where :func:`mrr_toolkit.loop_kernels.worst_pulses` bounds each row
 far from a reversal window from the row before by the kernel's decay, and with that chain off
@@ -28,6 +28,7 @@ import numpy as np
 
 from mrr_toolkit import loop_kernels
 from mrr_toolkit.api import robot_model, scenario_for
+from mrr_toolkit.errors import MRRError
 from mrr_toolkit.verify import scenario_bounds
 
 
@@ -51,8 +52,20 @@ def main(argv=None) -> dict:
     parser.add_argument("--target", type=float, default=0.05, help="target error [rad]")
     parser.add_argument("--repeats", type=int, default=1)
     args = parser.parse_args(argv)
+    if not 0.0 < args.target <= 1.0:  # nan fails too
+        parser.error(f"--target = {args.target!r}: must be a number > 0 and <= 1 rad")
+    if args.repeats < 1:
+        parser.error(f"--repeats = {args.repeats}: must be >= 1")
+    try:
+        return _bench(args)
+    except MRRError as exc:
+        parser.error(str(exc))
+
+
+def _bench(args) -> dict:
     shipped = loop_kernels.DECAY_TOLERANCE
-    design(args.robot, args.target * 10, shipped)  # warm-up: model, kernels, caches
+    scenario = scenario_for(args.robot)  # warm-up: the model, the compiled kernels, caches
+    scenario_bounds(scenario, robot_model(scenario.config))
     times = {"chained": [], "selected": []}
     result = {}
     for r in range(args.repeats):
