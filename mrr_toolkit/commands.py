@@ -6,11 +6,12 @@ so that the CLI stays thin and the same work is callable from Python.
 
 from __future__ import annotations
 
+import os
 import sys
 
 from .catalog import JointModule, load_catalog
 from .config import RobotConfig, load_config
-from .errors import InputFileError
+from .errors import InputFileError, OutputFileError
 from .limits import current
 from .resources import builtin_robots, resolve_config
 
@@ -42,6 +43,11 @@ def build_command(config: str | None, catalog: str | None, output: str | None) -
         srdf = None
         if output is not None and not is_stream(output):  # nothing beside a stream
             beside = srdf_path_for(output)
+            if os.path.abspath(beside) == os.path.abspath(output):
+                raise OutputFileError(output, f"{current().spelled('-o', 'path')}: the URDF's "
+                                              f"SRDF is written beside it as {beside.name}, the "
+                                              f"same name: give the URDF a name ending in "
+                                              f".urdf")
             if _foreign(beside):
                 print(f"mrr-config build: note: {beside} exists and was not written by "
                       "mrr-config: left as it is (no SRDF written)", file=sys.stderr)

@@ -132,11 +132,14 @@ def read_urdf_robot(path: Path | str, gravity=(0.0, 0.0, -9.81)) -> UrdfRobot:
     block = blocks[0]
     ids, sheets = [], []
     for index, element in enumerate(block.iter("module")):
+        if element.get("data") is None:
+            raise InputFileError(path, f"<mrr_toolkit> module {index + 1}: no data attribute "
+                                       f"(the module's JSON)")
         try:
-            entry = json.loads(element.get("data", ""))
+            entry = json.loads(element.get("data"))
         except (ValueError, RecursionError) as exc:
-            raise InputFileError(path, f"<mrr_toolkit> module data is corrupt "
-                                       f"({exc.__class__.__name__})") from None
+            raise InputFileError(path, f"<mrr_toolkit> module {index + 1}: its data is "
+                                       f"corrupt ({exc.__class__.__name__})") from None
         joint_id, sheet = datasheet_from_data(path, entry, index)
         if joint_id in ids:
             raise InputFileError(path, f"<mrr_toolkit> lists module {joint_id} twice")

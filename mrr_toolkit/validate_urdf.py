@@ -47,15 +47,25 @@ def _fail(path, reason: str):
     raise InputFileError(path, reason)
 
 
+def _is_float(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
 def _numbers(path, text, n: int, what: str, limit: float = LENGTH_MAX) -> np.ndarray:
     """``n`` finite numbers of magnitude <= ``limit`` from a URDF attribute."""
     parts = (text or "").split()
+    expected = "a number" if n == 1 else f"{n} numbers"
     if len(parts) != n:
-        _fail(path, f"{what} = {cut(text or '', 60)!r}: expected {n} numbers")
+        _fail(path, f"{what} = {cut(text or '', 60)!r}: expected {expected}")
     try:
         values = np.array([float(p) for p in parts])
     except ValueError:
-        _fail(path, f"{what} = {cut(text, 60)!r}: expected {n} numbers")
+        _fail(path, f"{what} = {cut(text, 60)!r}: expected {expected} (not a number: "
+                    f"{cut(next(p for p in parts if not _is_float(p)), 30)!r})")
     if not np.all(np.isfinite(values)) or np.abs(values).max(initial=0.0) > limit:
         _fail(path, f"{what} = {cut(text, 60)!r}: expected finite numbers within +-{limit:g}")
     return values

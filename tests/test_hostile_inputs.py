@@ -343,3 +343,17 @@ def test_integer_options_are_read_exactly(text, value):
 def test_a_negative_number_in_any_spelling_is_an_options_value(cli, args, message):
     """``-1e0`` is a value, not an unknown option: the range check names it."""
     _one_line(cli(["verify", *args]), BAD, message)
+
+
+def test_a_robot_configuration_given_to_explore_is_named_as_such(cli, tmp_path):
+    from mrr_toolkit.resources import resolve_config
+
+    _one_line(cli(["explore", str(resolve_config("paper_planar3")), "-o",
+                   str(tmp_path / "x")]), BAD, "is a robot configuration, not an exploration spec")
+    assert not (tmp_path / "x").exists()
+
+
+def test_a_urdf_named_like_its_own_srdf_is_refused(cli, tmp_path):
+    _one_line(cli(["build", "-o", str(tmp_path / "robot.srdf")]), BAD,
+              "the URDF's SRDF is written beside it as robot.srdf")
+    assert list(tmp_path.iterdir()) == []

@@ -103,6 +103,11 @@ BROKEN = {
     "module data of one joint deleted": (
         lambda r: r.find("mrr_toolkit").remove(list(r.find("mrr_toolkit").iter("module"))[1]),
         "joint j2 (with its rotor joint) has no module data"),
+    "mass is a number cut short": (lambda r: _set(_link(r, "j1_link").find("inertial"), "mass",
+                                                  value="5.0e"), "expected a number"),
+    "module data attribute missing": (
+        lambda r: list(r.find("mrr_toolkit").iter("module"))[1].attrib.pop("data"),
+        "module 2: no data attribute"),
     "unknown joint type": (lambda r: _joint(r, "j1").set("type", "screw"), "not one of"),
     "extra movable joint": (lambda r: _joint(r, "j1_flange_fixed").set("type", "continuous"),
                             "not a joint module"),

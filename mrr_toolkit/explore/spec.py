@@ -186,6 +186,11 @@ def _mapping_list(f: Fields, key, default) -> list:
 def parse_spec(data, source: str, folder: Path | None = None) -> ExploreSpec:
     """Check a spec mapping; every error names ``source`` and the field path."""
     top = Fields(data, source)
+    if isinstance(data, Mapping) and "modules" in data and "slots" not in data:
+        raise ConfigError(source, "modules", "[...]",
+                          "this is a robot configuration, not an exploration spec (which "
+                          "lists slots of candidate modules): give it to build, bounds or "
+                          "verify")
     name = top.string("name")
     if not re.match(r"^[A-Za-z][A-Za-z0-9_]*$", name) or len(name) > 64:
         top.fail("name", name, "must start with a letter and hold only letters, digits and _ "
