@@ -56,6 +56,7 @@ class _Slot:
     mode: int | None = None
     data: object = None          # bytes, or for a folder {relative path: bytes}
     owned: frozenset = field(default_factory=frozenset)  # a folder's own file names
+    ours: object = None          # a folder's test of whether this toolkit wrote a member
 
 
 def _umask() -> int:
@@ -157,23 +158,16 @@ class Outputs:
         """Declare an output folder whose files named ``owned`` (relative paths) the command may
         replace; nothing else in it is touched. ``ours(name, head)``, given, tells from a
         member's name and first bytes whether this toolkit wrote it: one that exists and was
-        not is refused (a user's file of that name is never replaced)."""
+        not is refused, now and again just before the commit (a user's file of that name is
+        never replaced)."""
+        if path:
+            foreign = _foreign_member(Path(os.path.realpath(path)), owned, ours)
+            if foreign is not None:
+                raise OutputFileError(path, f"{option}: {foreign} in it exists and was not "
+                                            f"written by mrr-config: it is not replaced; move "
+                                            f"it away or give another folder")
         slot = self._declare(option, str(path), what, folder=True, owned=owned)
-        if ours is not None:
-            real = Path(os.path.realpath(path))
-            for name in sorted(owned):
-                member = real / name
-                if not member.is_file():
-                    continue  # missing (written new), or not a file (refused at commit)
-                try:
-                    with open(member, "rb") as fh:
-                        head = fh.read(FOREIGN_HEAD)
-                except OSError:
-                    head = b""
-                if not ours(name, head):
-                    raise OutputFileError(path, f"{option}: {name} in it exists and was not "
-                                                f"written by mrr-config: it is not replaced; "
-                                                f"move it away or give another folder")
+        slot.ours = ours
         return slot
 
     def _declare(self, option, given, what, folder, owned) -> _Slot:
@@ -468,6 +462,25 @@ def _member_target(dest: Path) -> Path:
     return Path(os.path.realpath(dest)) if dest.is_symlink() else dest
 
 
+def _foreign_member(folder: Path, owned, ours) -> str | None:
+    """The first of the ``owned`` members of ``folder`` that is a file this toolkit did not
+    write (``ours(name, first bytes)`` says no), or None (also without ``ours``)."""
+    if ours is None:
+        return None
+    for name in sorted(owned):
+        member = folder / name
+        if not member.is_file():
+            continue  # missing (written new), or not a file (refused at commit)
+        try:
+            with open(member, "rb") as fh:
+                head = fh.read(FOREIGN_HEAD)
+        except OSError:
+            head = b""
+        if not ours(name, head):
+            return name
+    return None
+
+
 def _check_folder_members(s: _Slot) -> None:
     """Refuse, before anything is replaced, a member of an output folder that exists and is not
     a regular file (or a symlink to one, or to nothing yet), and members that became the same
@@ -476,6 +489,10 @@ def _check_folder_members(s: _Slot) -> None:
         raise OutputFileError(s.given, f"{s.option}: {reason}")
 
     _check_member_links(s.target, s.data, fail)
+    foreign = _foreign_member(s.target, s.owned, s.ours)
+    if foreign is not None:
+        fail(f"{foreign} in it was written while the command ran, not by mrr-config: it is "
+             f"not replaced (nothing was); move it away or give another folder")
     for rel in s.data:
         dest = _member_target(s.target / rel)
         try:

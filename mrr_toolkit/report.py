@@ -32,6 +32,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import re
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -606,17 +607,22 @@ def owned_files() -> frozenset:
     return frozenset({*REPORT_FILES, VIEW_FILE} | _owned_figure_names())
 
 
-#: What the first bytes of each kind of report file hold when this toolkit wrote it.
-_SIGNATURES = {"report.md": (b"# Bound report:",), "report.json": (b'"report_version"',),
-               "report.html": (b"<title>Bound report:",),
-               VIEW_FILE: (b"mrr-toolkit viewer",), ".svg": (b"<g id=\"figure_1\">",)}
-
-
 def written_by_report(name: str, head: bytes) -> bool:
     """Whether a report folder's member ``name`` whose first bytes are ``head`` is one a report
-    wrote (so it may be replaced)."""
-    marks = _SIGNATURES.get(name) or _SIGNATURES[".svg" if name.endswith(".svg") else name]
-    return any(mark in head for mark in marks)
+    wrote (so it may be replaced): each kind by what a report puts at its start (the figures
+    by their creator, :data:`mrr_toolkit.report_figures.SVG_CREATOR`)."""
+    from .report_figures import SVG_CREATOR  # noqa: PLC0415
+
+    if name == "report.md":
+        return head.startswith(b"# Bound report: ")
+    if name == "report.json":
+        return re.match(rb'\{\s*"report_version"\s*:', head) is not None
+    if name == "report.html":
+        return head.startswith(b"<!DOCTYPE html>") and b"<title>Bound report: " in head[:2048]
+    if name == VIEW_FILE:
+        return (head.startswith(b"<!DOCTYPE html>")
+                and b" - mrr-toolkit viewer</title>" in head[:512])
+    return f"<dc:title>{SVG_CREATOR}</dc:title>".encode() in head
 
 
 def declare_report_dir(outputs: Outputs, option: str, out_dir: Path | str):

@@ -53,6 +53,10 @@ def envelope(t: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS):
     return np.array(ts), np.array(ys)
 
 
+#: The creator a report's SVG files name in their metadata (how a rerun knows them as its own).
+SVG_CREATOR = "mrr-toolkit report"
+
+
 def _figure(width: float, height: float):
     from matplotlib.figure import Figure  # noqa: PLC0415
 
@@ -65,7 +69,8 @@ def _svg(fig, name: str, tight: bool = False) -> str:
     buf = io.StringIO()
     extra = {"bbox_inches": "tight", "pad_inches": 0.05} if tight else {}
     with matplotlib.rc_context({"svg.hashsalt": f"mrr-{name}"}):
-        fig.savefig(buf, format="svg", metadata={"Date": None, "Creator": None}, **extra)
+        fig.savefig(buf, format="svg", metadata={"Date": None, "Creator": SVG_CREATOR},
+                    **extra)
     return buf.getvalue()
 
 

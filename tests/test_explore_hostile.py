@@ -142,14 +142,18 @@ def test_a_run_that_verifies_fewer_leaves_no_old_best_configs(tmp_path, spec):
     configs = out / "configs"
     configs.mkdir(parents=True)
     for k in (1, 2, 3):
-        (configs / f"best{k}.yaml").write_text(f"# c{k} of the exploration: [x]\nname: c{k}\n",
-                                               encoding="utf-8")
+        (configs / f"best{k}.yaml").write_text(
+            f"# c{k} of the exploration: paper_joint_1/paper_joint_2\nname: c{k}\n",
+            encoding="utf-8")
     mine = configs / "best9.yaml"
     mine.write_text("# my own arm\nname: mine\n", encoding="utf-8")
+    like = configs / "best7.yaml"  # says "of the exploration:", but not as an exploration does
+    like.write_text("# my hand-tuned arm, a variant of the exploration: keep\nname: x\n",
+                    encoding="utf-8")
     r = run_script(["explore", str(spec), "-o", str(out), "--workers", "1", "--fresh"],
                    timeout=300)
     assert r.code == 0, r.err
-    assert sorted(p.name for p in configs.iterdir()) == ["best9.yaml"]
+    assert sorted(p.name for p in configs.iterdir()) == ["best7.yaml", "best9.yaml"]
     assert mine.read_text(encoding="utf-8") == "# my own arm\nname: mine\n"
 
 
@@ -189,17 +193,20 @@ def test_a_read_only_journal_is_never_replaced(tmp_path, spec):
         journal.chmod(0o644)
 
 
-@pytest.mark.parametrize("name", ["explore.html", "explore.json", "candidates.csv",
-                                  "front.png"])
-def test_a_users_file_of_an_output_name_is_refused_not_replaced(tmp_path, spec, name):
+@pytest.mark.parametrize("name, text", [
+    ("explore.html", "my own\n"), ("explore.json", '{"spec": {"mine": 1}}\n'),
+    ("candidates.csv", "number,id,types\n1,2,3\n"),
+    ("front.png", "\x89PNG a plot of my own, made with Matplotlib\n"),
+])
+def test_a_users_file_of_an_output_name_is_refused_not_replaced(tmp_path, spec, name, text):
     """A file where an exploration writes one of its outputs, which no exploration wrote
     (its first bytes say so), is never replaced: one line before any work, the file kept."""
     out = tmp_path / "mine"
     (out / "configs").mkdir(parents=True)
-    (out / name).write_text("my own\n", encoding="utf-8")
+    (out / name).write_text(text, encoding="utf-8")
     r = run_script(["explore", str(spec), "-o", str(out), "--workers", "1"])
     _one_line_refusal(r, name, "was not written by mrr-config")
-    assert (out / name).read_text(encoding="utf-8") == "my own\n"
+    assert (out / name).read_text(encoding="utf-8") == text
     assert not (out / "journal.csv").exists()
 
 

@@ -58,19 +58,26 @@ def test_a_symlink_in_the_report_folder_is_written_through(cli, tmp_path):
     assert target.read_text().startswith("# Bound report: paper_planar3")
 
 
-@pytest.mark.parametrize("name, text", [("report.md", "my notes\n"), ("view.html", "<html>"),
-                                        ("report.json", '{"mine": 1}\n'),
-                                        ("figures/tracking.svg", "<svg/>")])
+@pytest.mark.parametrize("name, text", [
+    ("report.md", "my notes\n"), ("view.html", "<html>"), ("report.json", '{"mine": 1}\n'),
+    ("figures/tracking.svg", "<svg/>"),
+    ("report.md", 'My notes.\nA report starts with "# Bound report:".\n'),  # quoted, not at 0
+    ("report.json", '{"mine": {"report_version": 1}}\n'),
+    ("figures/tracking.svg", '<svg>\n <g id="figure_1">\n </g>\n</svg>\n'),  # a user's plot
+])
 def test_a_users_file_of_a_report_name_is_refused_not_replaced(cli, tmp_path, name, text):
-    """A file in the report folder that a report did not write (its first bytes say so) is
-    never replaced: the command refuses in one line, before any work, and writes nothing."""
+    """A file in the report folder that a report did not write (its first bytes say so: a
+    signature quoted further in is not one) is never replaced: the command refuses in one
+    line, before any work, and writes nothing, not even a temporary beside the folder."""
     out = tmp_path / "r"
     (out / "figures").mkdir(parents=True)
     (out / name).write_text(text)
-    _one_line(cli(["verify", "--duration", "0.2", "--report", str(out)]), name,
-              "was not written by mrr-config")
-    assert (out / name).read_text() == text
-    assert sorted(str(p.relative_to(out)) for p in out.rglob("*") if p.is_file()) == [name]
+    for args in (["verify", "--duration", "0.2", "--report", str(out)],
+                 ["report", "-o", str(out), "--duration", "0.2"]):
+        _one_line(cli(args), name, "was not written by mrr-config")
+        assert (out / name).read_text() == text
+        assert sorted(str(p.relative_to(out)) for p in out.rglob("*") if p.is_file()) == [name]
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["r"]
 
 
 def test_two_outputs_that_are_hard_links_of_one_file_are_refused(cli, tmp_path):
@@ -285,13 +292,15 @@ def test_a_read_only_output_is_never_replaced(tmp_path, kind):
         (tmp_path / "rep").mkdir()
         target = tmp_path / "rep" / "report.md"
         args = ["report", "--duration", "0.2", "-o", str(tmp_path / "rep")]
-    target.write_text("the user's own\n", encoding="utf-8")
+    # an earlier report's (one the toolkit wrote: else refused as not its own, before this)
+    text = "# Bound report: an earlier one\n" if kind != "file" else "the user's own\n"
+    target.write_text(text, encoding="utf-8")
     target.chmod(0o444)
     try:
         r = run_script(args)
         assert r.code == 2, r.err
         assert "read-only" in r.err and len(r.err.strip().splitlines()) == 1
-        assert target.read_text(encoding="utf-8") == "the user's own\n"
+        assert target.read_text(encoding="utf-8") == text
         assert not [p for p in target.parent.iterdir() if p.name.startswith(".")]
     finally:
         target.chmod(0o644)
@@ -548,3 +557,24 @@ def test_an_output_folder_on_another_file_system_is_merged(tmp_path):
         assert not [p for p in mnt.rglob(".*")]
     finally:
         subprocess.run(["umount", str(mnt)], capture_output=True)
+
+
+def test_a_users_file_written_into_an_output_folder_while_the_command_ran_is_kept(tmp_path):
+    """The test of who wrote a member runs again at the commit: a file a user put there
+    meanwhile is refused in one line and kept, and nothing of the folder is replaced."""
+    from mrr_toolkit.errors import OutputFileError
+    from mrr_toolkit.files import Outputs
+    from mrr_toolkit.report import owned_files, written_by_report
+
+    out = tmp_path / "r"
+    out.mkdir()
+    (out / "report.json").write_text('{"report_version": 1}\n')
+    with Outputs() as outputs:
+        slot = outputs.folder("-o", str(out), "report", owned_files(), written_by_report)
+        (out / "report.md").write_text("written by the user meanwhile\n")
+        outputs.put(slot, {"report.md": b"# Bound report: x\n", "report.json": b"{}\n"})
+        with pytest.raises(OutputFileError, match="report.md in it was written while"):
+            outputs.commit()
+    assert (out / "report.md").read_text() == "written by the user meanwhile\n"
+    assert (out / "report.json").read_text() == '{"report_version": 1}\n'
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r"]

@@ -471,9 +471,11 @@ def test_existing_folder_keeps_other_files(built, tmp_path):
     (out / "figures").mkdir(parents=True)
     (out / "notes.txt").write_text("mine\n", encoding="utf-8")
     (out / "figures" / "mine.png").write_bytes(b"\x89PNG")
-    (out / "figures" / "sweep_ripple.svg").write_text(  # the report's own (matplotlib's)
-        '<svg>\n <g id="figure_1">\n </g>\n</svg>\n', encoding="utf-8")
-    (out / "report.html").write_text("<html><title>Bound report: old</title>", encoding="utf-8")
+    (out / "figures" / "sweep_ripple.svg").write_text(  # the report's own (its creator)
+        '<svg><metadata><dc:title>mrr-toolkit report</dc:title></metadata></svg>\n',
+        encoding="utf-8")
+    (out / "report.html").write_text("<!DOCTYPE html>\n<title>Bound report: old</title>",
+                                     encoding="utf-8")
     write_report(built, out)
     assert (out / "notes.txt").read_text(encoding="utf-8") == "mine\n"
     assert (out / "figures" / "mine.png").read_bytes() == b"\x89PNG"

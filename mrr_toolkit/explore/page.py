@@ -17,6 +17,7 @@ from __future__ import annotations
 import base64
 import html
 import io
+import re
 from pathlib import Path
 
 import numpy as np
@@ -24,10 +25,13 @@ import numpy as np
 from ..files import json_text
 from .evaluate import CandidateResult
 from .spec import spec_summary
-from .table import front_extras, write_table
+from .table import EXTRA_COLUMNS, front_extras, write_table
 
 #: The first line of every ``configs/best<k>.yaml`` an exploration writes.
 _CONFIG_MARK = "of the exploration:"
+_CONFIG_LINE = re.compile(r"^# c\d+ of the exploration: [A-Za-z0-9_./-]+$")
+#: The software a front.png names in its metadata (how a rerun knows it as its own).
+PNG_SOFTWARE = "mrr-toolkit explore"
 
 
 def owned_files(best: int, folder: Path | None = None) -> list[str]:
@@ -48,7 +52,7 @@ def owned_files(best: int, folder: Path | None = None) -> list[str]:
                     first = fh.readline(200)
             except OSError:
                 continue
-            if first.startswith("# ") and _CONFIG_MARK in first:
+            if _CONFIG_LINE.match(first.rstrip("\n")):
                 names.append(rel)
     return names
 
@@ -57,15 +61,15 @@ def written_by_explore(name: str, head: bytes) -> bool:
     """Whether an exploration folder's member ``name`` whose first bytes are ``head`` is one an
     exploration wrote (so a run may replace it); a user's file of that name is not."""
     if name == "candidates.csv":
-        return head.startswith(",".join(CandidateResult.columns()[:3]).encode())
+        header = ",".join((*CandidateResult.columns(), *EXTRA_COLUMNS)).encode()
+        return head.split(b"\n", 1)[0].rstrip(b"\r") == header
     if name == "explore.json":
-        return head.lstrip().startswith(b"{") and b'"spec": {' in head[:40]
+        return re.match(rb'\{\s*"spec"\s*:\s*\{\s*"name"\s*:', head) is not None
     if name == "explore.html":
-        return b"<title>Exploration " in head
+        return head.startswith(b"<!doctype html>") and b"<title>Exploration " in head[:300]
     if name == "front.png":
-        return head.startswith(b"\x89PNG") and b"Matplotlib" in head
-    first = head.split(b"\n", 1)[0]
-    return first.startswith(b"# ") and _CONFIG_MARK.encode() in first
+        return head.startswith(b"\x89PNG") and b"Software\x00" + PNG_SOFTWARE.encode() in head
+    return _CONFIG_LINE.match(head.split(b"\n", 1)[0].decode("utf-8", "replace")) is not None
 
 
 def _config_text(row: CandidateResult) -> str:
@@ -138,7 +142,7 @@ def front_figure(result):
 
 def _png(fig) -> bytes:
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=100)
+    fig.savefig(buf, format="png", dpi=100, metadata={"Software": PNG_SOFTWARE})
     return buf.getvalue()
 
 
