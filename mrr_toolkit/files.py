@@ -160,8 +160,12 @@ class Outputs:
         member's name and first bytes whether this toolkit wrote it: one that exists and was
         not is refused, now and again just before the commit (a user's file of that name is
         never replaced)."""
-        if path:
-            foreign = _foreign_member(Path(os.path.realpath(path)), owned, ours)
+        try:
+            real = Path(os.path.realpath(path)) if path else None
+        except (ValueError, OSError):  # a path no folder can have: _declare names it
+            real = None
+        if real is not None:
+            foreign = _foreign_member(real, owned, ours)
             if foreign is not None:
                 raise OutputFileError(path, f"{option}: {foreign} in it exists and was not "
                                             f"written by mrr-config: it is not replaced; move "
@@ -178,6 +182,8 @@ class Outputs:
             fail(f"empty path: give a file name for the {what}")
         if not folder and given != STDOUT and given.endswith(("/", os.sep)):
             fail(f"ends with '/', a folder: give a file name for the {what}")
+        if "\x00" in given:
+            fail("holds a NUL character, which no file name can")
         if len(given) > 4096 or any(len(part) > 255 for part in Path(given).parts):
             fail("the path is too long (at most 255 characters a name, 4096 in all)")
         if given == STDOUT:

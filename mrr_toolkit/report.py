@@ -618,10 +618,9 @@ def written_by_report(name: str, head: bytes) -> bool:
     if name == "report.json":
         return re.match(rb'\{\s*"report_version"\s*:', head) is not None
     if name == "report.html":
-        return head.startswith(b"<!DOCTYPE html>") and b"<title>Bound report: " in head[:2048]
+        return head.startswith(b"<!DOCTYPE html>") and b"<title>Bound report: " in head
     if name == VIEW_FILE:
-        return (head.startswith(b"<!DOCTYPE html>")
-                and b" - mrr-toolkit viewer</title>" in head[:512])
+        return head.startswith(b"<!DOCTYPE html>") and b" - mrr-toolkit viewer</title>" in head
     return f"<dc:title>{SVG_CREATOR}</dc:title>".encode() in head
 
 

@@ -578,3 +578,15 @@ def test_a_users_file_written_into_an_output_folder_while_the_command_ran_is_kep
     assert (out / "report.md").read_text() == "written by the user meanwhile\n"
     assert (out / "report.json").read_text() == '{"report_version": 1}\n'
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r"]
+
+
+def test_an_output_path_with_a_nul_character_is_refused_in_one_line():
+    from mrr_toolkit.errors import OutputFileError
+    from mrr_toolkit.files import Outputs
+    from mrr_toolkit.report import owned_files, written_by_report
+
+    with Outputs() as outputs:
+        with pytest.raises(OutputFileError, match="NUL character"):
+            outputs.file("--json", "a\x00.json", "JSON")
+        with pytest.raises(OutputFileError, match="NUL character"):
+            outputs.folder("-o", "r\x00", "report", owned_files(), written_by_report)
