@@ -590,7 +590,8 @@ def _derive(robot, reference, preset, target_error, rate, initial_error, p1, sen
         joints = [dataclasses.replace(jb, predicted_bound=math.inf,
                                       ultimate_bound=jb.predicted_bound) for jb in joints]
     elif problem is not None:
-        cert, joints = _certify(problem, robot, joints, variant)
+        cert, joints = _certify(problem, robot, joints, variant,
+                                assumed if preset == "auto" else None)
         if preset == "auto" and cert.certified:
             worst = max(range(n), key=lambda i: joints[i].predicted_bound)
             if joints[worst].predicted_bound > target_error:
@@ -790,11 +791,13 @@ def _command_saturation(problem, robot, loops) -> tuple:
     return tuple(why)
 
 
-def _certify(problem, robot, joints, variant):
-    """The envelope certificate, and the joints' bounds replaced by the envelope's."""
+def _certify(problem, robot, joints, variant, start=None):
+    """The envelope certificate, and the joints' bounds replaced by the envelope's. ``start``:
+    assumed envelopes to begin the fixed point from (an auto design's, each joint's own
+    against the joints below it: nearer the fixed point than zero)."""
     index = {name: i for i, name in enumerate(robot.joint_names)}
     loops = [joint_loop(robot, i, jb, variant, index) for i, jb in enumerate(joints)]
-    cert = problem.certify(loops)
+    cert = problem.certify(loops, start)
     saturated = _saturation(problem, robot)
     if cert.certified and not saturated:
         saturated = _command_saturation(problem, robot, loops)

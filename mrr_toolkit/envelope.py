@@ -1065,10 +1065,13 @@ class EnvelopeProblem:
             self._assume(env, A, i)
         return env, False
 
-    def certify(self, loops) -> Certificate:
+    def certify(self, loops, start: dict | None = None) -> Certificate:
         """The envelopes of every joint, iterated to a common fixed point (see the module
-        docstring); ``loops`` per joint, base to tip."""
-        A = self.zero_assumptions()
+        docstring); ``loops`` per joint, base to tip. ``start``: assumed envelopes to begin
+        from instead of zero (a copy is used; any start is sound: the certificate is the last
+        pass's check that every envelope lies within its assumption)."""
+        A = ({key: np.array(val, float) for key, val in start.items()} if start is not None
+             else self.zero_assumptions())
         envs = [None] * self.n
         for p in range(1, MAX_PASSES + 1):
             for i, loop in enumerate(loops):
