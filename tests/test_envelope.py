@@ -201,6 +201,32 @@ def test_the_envelope_allows_for_the_resolution_of_the_simulated_error():
         assert np.all(env.e_plant > allowance)
 
 
+def test_an_auto_designs_certificate_from_its_settled_envelopes_is_the_one_from_zero(
+        monkeypatch):
+    """The design hands its settled envelopes to the certificate as the fixed point's start:
+    any start is sound (the last pass checks every envelope within its assumption), and this
+    one reaches the envelopes the start from zero reaches, within the fixed point's margin."""
+    from mrr_toolkit.bounds import derive_bounds
+    from mrr_toolkit.commands import load_robot
+    from mrr_toolkit.envelope import MARGIN, EnvelopeProblem
+    from mrr_toolkit.model import RobotModel
+
+    seen = {}
+    certify = EnvelopeProblem.certify
+
+    def both(self, loops, start=None):
+        seen["zero"] = certify(self, loops)
+        seen["start"] = start is not None
+        return certify(self, loops, start)
+
+    monkeypatch.setattr(EnvelopeProblem, "certify", both)
+    robot = RobotModel.from_config(load_robot("paper_planar3"))
+    cert = derive_bounds(robot, preset="auto", target_error=2e-4, duration=4.0).certificate
+    assert seen["start"] and cert.certified and seen["zero"].certified
+    for a, b in zip(cert.joints, seen["zero"].joints):
+        assert abs(a.max_error / b.max_error - 1.0) < MARGIN
+
+
 def test_at_rest_the_controller_applies_no_sign_friction():
     """What the pulse bound takes of the controller: at qd = 0 its friction model's sign part
     and the adaptive sign channels give nothing, whatever their parameters and states (so a
