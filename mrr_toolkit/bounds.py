@@ -797,7 +797,7 @@ def _certify(problem, robot, joints, variant, start=None):
     against the joints below it: nearer the fixed point than zero)."""
     index = {name: i for i, name in enumerate(robot.joint_names)}
     loops = [joint_loop(robot, i, jb, variant, index) for i, jb in enumerate(joints)]
-    cert = problem.certify(loops, start)
+    cert = problem.certify(loops) if start is None else problem.certify(loops, start=start)
     saturated = _saturation(problem, robot)
     if cert.certified and not saturated:
         saturated = _command_saturation(problem, robot, loops)
