@@ -28,7 +28,8 @@ EXIT_CODES_HELP = ("Exit codes: 0 success (verified), 1 verification failed, 2 b
                    "other failure (one line on stderr), 3 not certified (no certificate covers "
                    "the run: the verdict says NOT CERTIFIED), 130 interrupted. Output files: '-' "
                    "is standard output; an output that is also an input, or two outputs that are "
-                   "the same file, are refused; all outputs of a command appear together, only "
+                   "the same file, are refused, and so is a file in an output folder that "
+                   "mrr-config did not write; all outputs of a command appear together, only "
                    "after the work succeeded.")
 
 
