@@ -76,7 +76,12 @@ inputs not taken off is bounded by |dc| times their size (not |dc - 1| plus thei
   the linear feedback -(rho_f / eps) r_k, which joins the loop (the kernels have it), and
   outside it differs from that by (rho_f / eps)(|r| - eps); and so does the Coulomb
   channel's -rho_1 Y_1 sat(Y_1 r / eps_p1), Y_1 = sgn qd_k, wherever qd_k != 0 (Y_1^2 = 1;
-  at rest it is 0, so there it differs from the feedback by (rho_1 / eps_p1) |r|). Their
+  at rest it is 0, so there it differs from the feedback by (rho_1 / eps_p1) |r_k|, with
+  |r_k| <= |qd_d(t_k)| + lambda |e_k| since e_dot_k = -qd_d(t_k)). Only a sample that starts
+  at rest has that deviation, and only samples that hold a counted pulse can start at rest, so
+  it rides on those pulses (of either sign) rather than on every sample of a window; the
+  one-sided bound on the drive then holds for the samples that start moving, and the others
+  are checked with it (:meth:`EnvelopeProblem.pulse_counts`). Their
   increments are at most their deviations' values added (0 within the layers);
 * coupling of the lower joints: I_m (sum |z_mi^T z_j|max |qdd_j| + sum |z_mi^T (z_k x z_j)|max
   |qd_k qd_j|) with their envelopes;
