@@ -18,7 +18,7 @@ from types import MappingProxyType
 import numpy as np
 
 from .limits import (ANGLE_MAX, EFFORT_MAX, FRICTION_MAX, GEAR_MAX, INERTIA_MAX, LENGTH_MAX,
-                     MASS_MAX, MOTOR_TORQUE_MAX, ROTOR_INERTIA_MIN, SENSOR_DELAY_MAX,
+                     MASS_MAX, MASS_MIN, MOTOR_TORQUE_MAX, ROTOR_INERTIA_MIN, SENSOR_DELAY_MAX,
                      SENSOR_FULL_SCALE_MAX, VELOCITY_MAX)
 from .resources import catalog_path
 from .schema import MISSING, Fields, load_yaml
@@ -338,6 +338,9 @@ def _parse_joint(name: str, description: str, f: Fields) -> JointModule:
 
 def _parse_inertial(f: Fields, allow_massless: bool) -> Inertial:
     mass = f.number("mass", low=0, low_open=not allow_massless, high=MASS_MAX, unit="kg")
+    if 0.0 < mass < MASS_MIN:
+        f.fail("mass", mass, f"must be >= {MASS_MIN:g} kg{' (or 0)' if allow_massless else ''}: "
+                             f"no body is that light")
     com = f.vector("com", default=[0.0, 0.0, 0.0], unit="m", limit=LENGTH_MAX)
     inf = f.sub("inertia")
     values = inertia_values(inf)

@@ -32,6 +32,7 @@ from dataclasses import dataclass, replace
 #: applies (keeps sums and products of a few of them finite).
 NUMBER_MAX = 1e9
 MASS_MAX = 1e4          # [kg] a link, a rotor, a payload
+MASS_MIN = 1e-9         # [kg] a link with mass (a URDF's dummy links have 1e-5 or more)
 INERTIA_MAX = 1e4       # [kg m^2] any component of an inertia tensor, a rotor inertia
 ROTOR_INERTIA_MIN = 1e-12  # [kg m^2] a rotor (micro motors have 1e-9; less is no rotor)
 LENGTH_MAX = 100.0      # [m] any coordinate of a mounting, COM, flange or shape size

@@ -27,7 +27,7 @@ import numpy as np
 
 from .catalog import Inertial, JointModule, check_inertia, parse_datasheet, rpy_to_matrix
 from .errors import InputFileError, UrdfMismatchError, cut
-from .limits import GRAVITY_MAX, INERTIA_MAX, LENGTH_MAX, MASS_MAX
+from .limits import GRAVITY_MAX, INERTIA_MAX, LENGTH_MAX, MASS_MAX, MASS_MIN
 from .schema import Fields
 
 JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
@@ -260,6 +260,9 @@ def check_structure(path, root: ET.Element, rotors: set[str]) -> dict:
                        "not the inertia of a rotor (negative, or breaking the triangle "
                        "inequality)")
         elif inertial.mass > 0:
+            if inertial.mass < MASS_MIN:  # a module's rotor may be written lighter (above)
+                _fail(path, f"{what} mass = {inertial.mass:g}: must be >= {MASS_MIN:g} kg (no "
+                            f"body is that light)")
             check_inertia(inertial, f, "inertia")
         else:
             _fail(path, f"{what} mass = 0: must be > 0 kg (only a module's rotor may be "

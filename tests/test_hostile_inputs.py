@@ -80,6 +80,8 @@ def test_recursive_alias(cli, tmp_path):
     (lambda d: d.update(name="x" * 100_000 + "-"), "name = 'xxxx"),
     (lambda d: d["modules"][1].update(overrides={"rotor": {"inertia": 1e-300}}),
      "rotor.inertia = 1e-300: must be >= 1e-12"),
+    (lambda d: d["modules"][1].update(overrides={"link": {"mass": 1e-320}}),
+     "link.mass = 1e-320: must be >= 1e-09 kg"),
 ])
 def test_values_outside_physical_ranges(cli, tmp_path, change, needle):
     data = robot_data("paper_planar3")

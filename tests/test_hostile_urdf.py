@@ -108,6 +108,8 @@ BROKEN = {
     "module data attribute missing": (
         lambda r: list(r.find("mrr_toolkit").iter("module"))[1].attrib.pop("data"),
         "module 2: no data attribute"),
+    "a link mass of 1e-320": (lambda r: _set(_link(r, "j1_link").find("inertial"), "mass",
+                                             value="1e-320"), "must be >= 1e-09 kg"),
     "unknown joint type": (lambda r: _joint(r, "j1").set("type", "screw"), "not one of"),
     "extra movable joint": (lambda r: _joint(r, "j1_flange_fixed").set("type", "continuous"),
                             "not a joint module"),
