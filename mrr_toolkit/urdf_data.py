@@ -98,7 +98,7 @@ def read_urdf_robot(path: Path | str, gravity=(0.0, 0.0, -9.81)) -> UrdfRobot:
     """
     from .schema import read_text_input  # noqa: PLC0415
     from .validate_urdf import (  # noqa: PLC0415
-        REBUILD, check_against_body, check_gravity, check_structure, datasheet_from_data,
+        check_against_body, check_gravity, check_structure, datasheet_from_data,
         refuse_doctype)
 
     path = Path(path)
@@ -148,12 +148,6 @@ def read_urdf_robot(path: Path | str, gravity=(0.0, 0.0, -9.81)) -> UrdfRobot:
     if not ids:
         raise InputFileError(path, "<mrr_toolkit> lists no joint module")
     check_module_count(len(ids), len(ids), str(path), "<mrr_toolkit> modules")
-    # An id edited in the module data alone is named as that.
-    joint_names = {joint.get("name") for joint in root.findall("joint")}
-    for joint_id in ids:
-        if joint_id not in joint_names:
-            raise InputFileError(path, f"module {joint_id} of <mrr_toolkit> has no joint "
-                                       f"{joint_id!r} in the URDF body; {REBUILD}")
     # A rotor is the child of a mimic joint (the body's own structure, whatever the module
     # data says): so an edit of the module data is named by the comparison below, not taken
     # for the rotor's thin-disc inertia.

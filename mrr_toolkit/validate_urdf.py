@@ -39,7 +39,7 @@ RTOL = 1e-9
 URDF_LIMIT_MAX = 1e10
 #: A massless rotor may be written with a tiny mass (simulators refuse zero) [kg].
 ROTOR_MASS_ATOL = 1e-9
-REBUILD = ("edit the robot configuration (or the catalog), not the URDF, and rebuild it with "
+_REBUILD = ("edit the robot configuration (or the catalog), not the URDF, and rebuild it with "
             "`mrr-config build CONFIG -o FILE`")
 
 
@@ -318,7 +318,7 @@ def _mismatch(path, module_id: str, what: str, body, data) -> None:
     raise UrdfMismatchError(path, f"module {module_id}: {what} is {body} in the URDF body but "
                                   f"{data} in its module data (<mrr_toolkit>): the module data "
                                   f"would win for the bounds while the body is what is "
-                                  f"simulated, so the URDF is refused; {REBUILD}")
+                                  f"simulated, so the URDF is refused; {_REBUILD}")
 
 
 def check_against_body(path, body: dict, ids: list[str], sheets: list[JointModule]) -> None:
@@ -330,7 +330,7 @@ def check_against_body(path, body: dict, ids: list[str], sheets: list[JointModul
         rotor_joint = joints.get(f"{module_id}_rotor_joint")
         if joint is None:
             _fail(path, f"module {module_id} of <mrr_toolkit> has no joint {module_id!r} in the "
-                        f"URDF body; {REBUILD}")
+                        f"URDF body; {_REBUILD}")
         if rotor_joint is None or rotor_joint.find("mimic") is None \
                 or rotor_joint.find("mimic").get("joint") != module_id:
             _fail(path, f"joint module {module_id} has no rotor joint '{module_id}_rotor_joint' "
@@ -394,10 +394,10 @@ def check_against_body(path, body: dict, ids: list[str], sheets: list[JointModul
                 name = mimic.get("joint")
                 _fail(path, f"joint {cut(name, 60)} (with its rotor joint) has no module data "
                             f"in <mrr_toolkit>: the analysis would not know its data; "
-                            f"{REBUILD}")
+                            f"{_REBUILD}")
             _fail(path, f"joint {cut(name, 60)} is a {joint.get('type')} joint but not a joint "
                         f"module of <mrr_toolkit>: the analysis would not know its data; "
-                        f"{REBUILD}")
+                        f"{_REBUILD}")
     for lower, upper in zip(ids, ids[1:]):
         link = joints[upper].find("parent").get("link")
         chain = set()
@@ -407,7 +407,7 @@ def check_against_body(path, body: dict, ids: list[str], sheets: list[JointModul
             link = joints[name].find("parent").get("link")
         if lower not in chain:
             _fail(path, f"joint module {upper} is not mounted above {lower} as <mrr_toolkit> "
-                        f"lists them (base to tip); {REBUILD}")
+                        f"lists them (base to tip); {_REBUILD}")
 
 
 #: A rotor turns gamma times as far as its joint: its joint's limits must never bind.
