@@ -152,8 +152,15 @@ def study_one(job) -> dict:
             "variant": s.variant, "rate": s.rate, "joints": setup.robot.n, "runs": runs,
             "violations": int(violations), "failures": int(failures),
             "reasons": list(setup.bounds.certificate.reasons)[:1] if not certified else [],
+            "interconnection_gain": _gain(setup.bounds.certificate),
             "ratios": ratios, "nominal_ratios": nominal, "worst_ratios": worst_ratio,
             "wall_s": time.perf_counter() - start}
+
+
+def _gain(certificate):
+    """The certificate's sensor interconnection gain, or None where it has none."""
+    net = None if certificate is None else certificate.interconnection
+    return None if net is None else float(net.gain)
 
 
 def _median(values) -> float:
@@ -170,8 +177,10 @@ def summarize(records: list[dict]) -> dict:
                     "ratio_max": float(np.nanmax(q)),
                     "nominal_median": _median(r.get("nominal_ratios")),
                     "worst_median": _median(r.get("worst_ratios")), "variant": r.get("variant"),
-                    "rate": r.get("rate"), "note": r["error"] or "; ".join(r.get("reasons", []))})
+                    "rate": r.get("rate"), "interconnection_gain": r.get("interconnection_gain"),
+                    "note": r["error"] or "; ".join(r.get("reasons", []))})
     certified = [p for p in per if p["certified"]]
+    gains = [p["interconnection_gain"] for p in certified if p["interconnection_gain"] is not None]
     return {"study": "soundness", "configurations": len(per),
             "certified_configurations": len(certified),
             "runs": int(sum(p["runs"] for p in per)),
@@ -185,7 +194,10 @@ def summarize(records: list[dict]) -> dict:
             "median_nominal_ratio": float(np.nanmedian([p["nominal_median"] for p in certified]))
             if certified else None,
             "median_worst_ratio": float(np.nanmedian([p["worst_median"] for p in certified]))
-            if certified else None, "robots": per}
+            if certified else None,
+            # The sensor interconnection's gain (mrr_toolkit.interconnection): the largest any
+            # certified configuration had (an envelope of this kind cannot close from 1 up).
+            "largest_certified_gain": max(gains) if gains else None, "robots": per}
 
 
 def table(summary: dict) -> str:

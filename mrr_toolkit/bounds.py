@@ -49,6 +49,7 @@ from .catalog import FRICTION_NAMES, SensorSpec
 from .envelope import MARGIN, MAX_PASSES, Certificate, EnvelopeProblem, joint_loop
 from .errors import ConfigError, InfeasibleError
 from .friction import linearisation_remainder_bound, parameter_split, regressor_bounds
+from .interconnection import sensor_interconnection
 from .gains import PAPER_GAINS, Channel, Gains, auto_gains, epsilon_of, gains_at_lambda
 from .gains import robust_gain
 from .gains import lambda_ceiling, loop_gain_ceiling
@@ -200,6 +201,8 @@ class BoundsReport:
                 "certificate": None if cert is None else {
                     "certified": cert.certified, "passes": cert.passes,
                     "substeps": cert.substeps, "reasons": list(cert.reasons),
+                    "interconnection": (None if cert.interconnection is None
+                                        else cert.interconnection.as_dict()),
                     "envelope": cert.summary()},
                 "joints": [j.as_dict() for j in self.joints],
                 "sensor_load": [s.as_dict() for s in self.sensor_load]}
@@ -585,7 +588,10 @@ def _derive(robot, reference, preset, target_error, rate, initial_error, p1, sen
     load = () if duration is None else reference_sensor_load(robot, reference, duration)
     cert = None
     if problem is not None and uncertified is not None:
-        cert = Certificate((), False, 0, float(rate), substeps, (uncertified,))
+        index = {name: i for i, name in enumerate(names)}
+        loops = [joint_loop(robot, i, jb, variant, index) for i, jb in enumerate(joints)]
+        cert = Certificate((), False, 0, float(rate), substeps, (uncertified,),
+                           sensor_interconnection(problem, loops))
         # The reason is the certificate's (the table and JSON show it once), not each joint's.
         joints = [dataclasses.replace(jb, predicted_bound=math.inf,
                                       ultimate_bound=jb.predicted_bound) for jb in joints]

@@ -100,7 +100,9 @@ start from zero assumptions and each assumes the previous pass's envelopes times
 ``MARGIN``). The certificate holds once a pass's envelopes lie within its
 assumptions at every sample, for every joint at once: then no trajectory can leave them (at a
 first exit time the disturbance bounds still held up to that time, and they give a value
-strictly inside). If no pass does, there is no certificate.
+strictly inside). If no pass does, there is no certificate. The joints' envelopes feed each
+other through the sensors' late readings of the other joints' accelerations: where the gain of
+that interconnection (:mod:`mrr_toolkit.interconnection`) is 1 or more, the refusal says so.
 
 A reversal the plant locates inside a step changes the acceleration within a substep: the
 position kick that leaves (at most h^2 / 8 times the jump) is added with the loop's response to
@@ -123,6 +125,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.ndimage import maximum_filter1d
 
+from .interconnection import Interconnection, sensor_interconnection
 from .friction import (estimate_box_bounds, parameter_split, rate_bounds, sign_pulse,
                        viscous_bounds, window_bounds)
 from .loop_kernels import (buffers, causal, kernel_heads, pulse_response, respond,
@@ -234,6 +237,9 @@ class Certificate:
     rate: float
     substeps: int
     reasons: tuple = field(default=())
+    #: The gain of the per-joint argument around the sensors' readings of each other
+    #: (:mod:`mrr_toolkit.interconnection`), or None where no loop was set up.
+    interconnection: Interconnection | None = None
 
     def summary(self, points: int = 400) -> list:
         """Per joint, the envelope on |e| sampled in time (max over bins) for JSON."""
@@ -426,7 +432,7 @@ class EnvelopeProblem:
         d = self.delay_steps[i] if self.variant == "paper" else 0.0
         return int(math.floor(d)), d - math.floor(d)
 
-    def _chain(self, i: int) -> float:
+    def reading_chain(self, i: int) -> float:
         """How many of an acceleration's changes across one sample boundary (``de_ddot``) its
         change from a reading of joint i to the sample the reading is used in can hold: a
         reading interpolates (1 - frac) of a plant step a + 1 boundaries back and frac of one
@@ -570,7 +576,7 @@ class EnvelopeProblem:
             dev_w = _window_max(dev_rho, b, 0)
             # What the late reading misses of the other joints' accelerations and of e, e_dot:
             # their change over the reading window (b samples), not twice their size.
-            chain = self._chain(i)
+            chain = self.reading_chain(i)
             d_other = np.zeros(K)
             for j in range(self.n):
                 if j != i and prof.S[i, j] > 0:
@@ -744,7 +750,7 @@ class EnvelopeProblem:
         b = self.back[i]
         whole = 2.0 * dS * _window_max(qdd_err, b, 0)
         change = (self.jerk[i] * (b + 1) * self.T
-                  + np.minimum(self._chain(i) * _window_max(A["dedd"][i], b, 0),
+                  + np.minimum(self.reading_chain(i) * _window_max(A["dedd"][i], b, 0),
                                2.0 * _window_max(A["edd"][i], b, 0)))
         split = dS * change + np.minimum(2.0 * dS, self.dS_lag[i]) * _window_max(qdd_err, b, 0)
         out = np.minimum(whole, split)
@@ -1083,8 +1089,10 @@ class EnvelopeProblem:
                 env, closed = self.settle_joint(i, loop, A)
                 envs[i] = env
                 if not closed:
+                    net = sensor_interconnection(self, loops)
                     return Certificate(tuple(envs[:i + 1]), False, p, self.rate,
-                                       self.substeps, (self._why_open(i, loop, env),))
+                                       self.substeps, (self._why_open(i, loop, env, net),),
+                                       net)
             # The sensor terms couple every joint to every other: check the set together.
             together = True
             for i, loop in enumerate(loops):
@@ -1092,9 +1100,14 @@ class EnvelopeProblem:
                     envs[i] = self.joint_pass(i, loop, A)
                 together &= self._within(envs[i], A, i)
             if together:
-                return Certificate(tuple(envs), True, p, self.rate, self.substeps, ())
-        return Certificate(tuple(envs), False, MAX_PASSES, self.rate, self.substeps,
-                           ("the envelopes of the joints do not settle together",))
+                return Certificate(tuple(envs), True, p, self.rate, self.substeps, (),
+                                   sensor_interconnection(self, loops))
+        net = sensor_interconnection(self, loops)
+        why = "the envelopes of the joints do not settle together"
+        if net.gain >= 1.0:
+            why += f": {net.describe()}"
+        return Certificate(tuple(envs), False, MAX_PASSES, self.rate, self.substeps, (why,),
+                           net)
 
     def first_command_floor(self, i: int, loop: JointLoop) -> float:
         """Lower bound [N m] on |joint i's first command|, from what is known at t = 0: the
@@ -1118,14 +1131,18 @@ class EnvelopeProblem:
             rest += sum(rho_c * w for w, rho_c, eps_c in loop.robust_c if math.isfinite(eps_c))
         return feedback - rest
 
-    def _why_open(self, i: int, loop: JointLoop, env: JointEnvelope) -> str:
-        """One sentence on why joint i's envelope does not close."""
+    def _why_open(self, i: int, loop: JointLoop, env: JointEnvelope,
+                  net: Interconnection | None = None) -> str:
+        """One sentence on why joint i's envelope does not close (``net``: the sensor
+        interconnection, named where its gain alone keeps the fixed point open)."""
         name = self.robot.joint_names[i]
         term = env.dominant_term() if env is not None else "?"
-        return (f"{name}: no certificate: the envelope's fixed point does not close at "
-                f"{self.rate:g} Hz with lambda = {loop.lam:g} 1/s (largest disturbance: {term}; "
-                "the robust, adaptive and sensor terms grow with the error faster than the "
-                "loop rejects them)")
+        head = (f"{name}: no certificate: the envelope's fixed point does not close at "
+                f"{self.rate:g} Hz with lambda = {loop.lam:g} 1/s (largest disturbance: {term}; ")
+        if net is not None and net.gain >= 1.0:
+            return head + net.describe() + ")"
+        return head + ("the robust, adaptive and sensor terms grow with the error faster than "
+                       "the loop rejects them)")
 
 
 def joint_loop(robot, i: int, jb, variant: str, names_index: dict) -> JointLoop:

@@ -355,6 +355,8 @@ def test_runs_stay_inside_their_certificates(soundness):
     for p in summary["robots"]:
         if p["certified"]:
             assert 1.0 <= p["ratio_min"] and p["ratio_median"] < 30
+    # every certificate's interconnection gain is below 1 (mrr_toolkit.interconnection)
+    assert 0.0 < summary["largest_certified_gain"] < 1.0
 
 
 def _verify_json(tmp_path, *options):
