@@ -170,11 +170,13 @@ def _median(values) -> float:
 def summarize(records: list[dict]) -> dict:
     per = []
     for r in records:
-        q = np.array(r["ratios"]) if r["ratios"] else np.array([math.nan])
+        q = np.array(r["ratios"], float)
+        q = q[np.isfinite(q)]
+        stat = (lambda f: float(f(q))) if q.size else (lambda f: math.nan)
         per.append({"robot": r["robot"], "certified": r["certified"], "runs": r["runs"],
                     "violations": r["violations"], "failures": r["failures"],
-                    "ratio_median": float(np.nanmedian(q)), "ratio_min": float(np.nanmin(q)),
-                    "ratio_max": float(np.nanmax(q)),
+                    "ratio_median": stat(np.median), "ratio_min": stat(np.min),
+                    "ratio_max": stat(np.max),
                     "nominal_median": _median(r.get("nominal_ratios")),
                     "worst_median": _median(r.get("worst_ratios")), "variant": r.get("variant"),
                     "rate": r.get("rate"), "interconnection_gain": r.get("interconnection_gain"),
