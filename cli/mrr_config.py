@@ -36,13 +36,13 @@ EXIT_CODES_HELP = ("Exit codes: 0 success (verified), 1 verification failed, 2 b
 class _Parser(argparse.ArgumentParser):
     """argparse with a one-line usage error (``mrr-config verify: error: ...``), exit code 2.
 
-    A value that looks like a negative number in any spelling (``-1e0``, ``-2.5E-3``, ``-inf``)
-    is read as the option's value, so that its range check names it; plain argparse knows only
-    ``-1`` and ``-.5`` and calls the rest a missing argument.
+    A value that looks like a negative number in any spelling (``-1e0``, ``-2.5E-3``, ``-inf``,
+    and a minus before any digit, ``-0x10``: no option starts so) is read as the option's value,
+    so that its range or type check names it; plain argparse knows only ``-1`` and ``-.5`` and
+    calls the rest a missing argument.
     """
 
-    _NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$",
-                                  re.IGNORECASE)
+    _NEGATIVE_NUMBER = re.compile(r"^-(\d|\.\d)|^-(inf|infinity|nan)$", re.IGNORECASE)
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import robot_data, write_yaml
+from conftest import robot_data, run_script, write_yaml
 
 from mrr_toolkit.errors import MRRError
 
@@ -345,6 +345,13 @@ def test_integer_options_are_read_exactly(text, value):
 def test_a_negative_number_in_any_spelling_is_an_options_value(cli, args, message):
     """``-1e0`` is a value, not an unknown option: the range check names it."""
     _one_line(cli(["verify", *args]), BAD, message)
+
+
+def test_a_minus_before_any_digit_is_an_options_value():
+    """``-0x10`` is not a number, but it is no option either: the type check names it (it was
+    called a missing argument)."""
+    _one_line(run_script(["verify", "--rate", "-0x10"]), BAD,
+              "argument --rate: invalid float value: '-0x10'")
 
 
 def test_a_robot_configuration_given_to_explore_is_named_as_such(cli, tmp_path):
