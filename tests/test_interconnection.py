@@ -139,10 +139,14 @@ def test_the_gain_explains_which_arms_the_per_joint_argument_can_certify(tmp_pat
     assert paper.certified and paper.certificate.interconnection.gain < 0.1
 
 
-def test_bounds_json_carries_the_gain(tmp_path, cli):
-    """``bounds --json``: certificate.interconnection holds the gain and its joints."""
+def test_bounds_json_and_table_carry_the_gain(tmp_path, cli):
+    """``bounds --json``: certificate.interconnection holds the gain and its joints; the
+    table prints it."""
     out = tmp_path / "b.json"
-    assert cli(["bounds", "paper_planar3", "--duration", "1", "--json", str(out)]).code == 0
+    run = cli(["bounds", "paper_planar3", "--duration", "1", "--json", str(out)])
+    assert run.code == 0
     net = json.loads(out.read_text())["certificate"]["interconnection"]
     assert set(net) == {"gain", "joints"}
     assert 0.0 < net["gain"] < 0.1 and set(net["joints"]) <= {"j1", "j2", "j3"}
+    # and the table says it under the certificate
+    assert f"the sensor interconnection's gain is {net['gain']:.3g}" in run.out
