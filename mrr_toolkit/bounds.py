@@ -590,8 +590,10 @@ def _derive(robot, reference, preset, target_error, rate, initial_error, p1, sen
     if problem is not None and uncertified is not None:
         index = {name: i for i, name in enumerate(names)}
         loops = [joint_loop(robot, i, jb, variant, index) for i, jb in enumerate(joints)]
-        cert = Certificate((), False, 0, float(rate), substeps, (uncertified,),
-                           sensor_interconnection(problem, loops))
+        net = sensor_interconnection(problem, loops)
+        if net.limits and "amplifies those loads" not in uncertified:
+            uncertified = f"{uncertified}; {net.describe()}"
+        cert = Certificate((), False, 0, float(rate), substeps, (uncertified,), net)
         # The reason is the certificate's (the table and JSON show it once), not each joint's.
         joints = [dataclasses.replace(jb, predicted_bound=math.inf,
                                       ultimate_bound=jb.predicted_bound) for jb in joints]

@@ -1104,7 +1104,7 @@ class EnvelopeProblem:
                                    sensor_interconnection(self, loops))
         net = sensor_interconnection(self, loops)
         why = "the envelopes of the joints do not settle together"
-        if net.gain >= 1.0:
+        if net.limits:
             why += f": {net.describe()}"
         return Certificate(tuple(envs), False, MAX_PASSES, self.rate, self.substeps, (why,),
                            net)
@@ -1139,7 +1139,7 @@ class EnvelopeProblem:
         term = env.dominant_term() if env is not None else "?"
         head = (f"{name}: no certificate: the envelope's fixed point does not close at "
                 f"{self.rate:g} Hz with lambda = {loop.lam:g} 1/s (largest disturbance: {term}; ")
-        if net is not None and net.gain >= 1.0:
+        if net is not None and net.limits:
             return head + net.describe() + ")"
         return head + ("the robust, adaptive and sensor terms grow with the error faster than "
                        "the loop rejects them)")

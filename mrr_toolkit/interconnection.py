@@ -26,19 +26,24 @@ stable (its mass matrix is positive definite) is what a bound by sizes gives awa
 The ratios S_ij / (gamma_i (M_i + mu0_i)) are the arm's link loads over its reflected rotor
 inertias (gamma_i (M_i + mu0_i) = I_mi gamma_i^2 + S_ii). The l1 norms depend on lambda T and
 the own-load share, not on the arm's scale (2 to 3 for lambda T from 0.005 to 0.1), so neither
-the rate nor lambda moves the gain much: an arm whose links outweigh its rotors needs larger
-reflected rotor inertias (a heavier rotor, a higher gear ratio), or a certificate of the
-coupled arm rather than of each joint.
+lambda nor a faster rate lowers the gain (a sensor delay spans more samples at a faster rate,
+and c_i grows with it): an arm whose links outweigh its rotors needs larger reflected rotor
+inertias (a heavier rotor, a higher gear ratio), or a certificate of the coupled arm rather
+than of each joint.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 #: A joint belongs to the dominant cycle when its share of the Perron vector is at least this.
 CYCLE_SHARE = 0.1
+#: A joint's own loop whose kernels sum to more than this [-] does not decay over its segment
+#: (a rate too low for its lambda): the gain then measures that loop, not the arm, and is NaN.
+DECAY_L1_MAX = 1e3
 
 
 @dataclass(frozen=True)
@@ -46,11 +51,13 @@ class Interconnection:
     """The sensor interconnection of one certificate's loops.
 
     Attributes:
-        gain: spectral radius of ``matrix`` [-]: from 1 up the per-joint envelopes cannot close.
+        gain: spectral radius of ``matrix`` [-]: from 1 up the per-joint envelopes do not
+            close; NaN where a joint's own loop does not decay (``DECAY_L1_MAX``).
         matrix: (n, n) Gamma_ij (module docstring) [-], 0 on the diagonal.
         load_ratio: (n, n) S_ij / (gamma_i (M_i + mu0_i)) [-]: joint i's sensor load of joint
             j's acceleration over joint i's own inertia.
         names: every joint's name, base to tip; joints: those that carry the dominant cycle.
+        reads: whether the controllers read their sensors (variant ``paper``).
     """
 
     gain: float
@@ -58,20 +65,37 @@ class Interconnection:
     load_ratio: np.ndarray
     names: tuple
     joints: tuple
+    reads: bool = True
+
+    @property
+    def limits(self) -> bool:
+        """Whether the gain alone keeps the per-joint envelopes from closing (it is >= 1)."""
+        return bool(math.isfinite(self.gain) and self.gain >= 1.0)
 
     def describe(self) -> str:
-        """One clause for a refusal: the gain, its cycle and the largest load ratio."""
-        i, j = np.unravel_index(int(np.argmax(self.load_ratio)), self.load_ratio.shape)
+        """One clause for a refusal: the gain, its cycle and the largest load ratio in it."""
+        idx = [self.names.index(name) for name in self.joints]
+        if len(idx) < 2:
+            idx = list(range(len(self.names)))
+        block = self.load_ratio[np.ix_(idx, idx)]
+        a, b = np.unravel_index(int(np.argmax(block)), block.shape)
+        i, j = idx[a], idx[b]
         around = f" around {', '.join(self.joints)}" if len(self.joints) > 1 else ""
-        return (f"the joints' sensors read each other's accelerations late, and{around} this "
-                f"per-joint argument amplifies those readings {self.gain:.2g} times per pass, "
-                f"where it needs less than 1: the links outweigh the rotors ({self.names[i]}'s "
-                f"sensor carries {self.load_ratio[i, j]:.2g} times its own inertia M + mu of "
+        how = ("the joints' sensors read each other's accelerations late" if self.reads else
+               "the joints' sensors carry each other's accelerations, which this controller "
+               "does not read")
+        ratio = self.load_ratio[i, j]
+        why = ("the links outweigh the rotors" if ratio >= 1.0 else
+               "the links' loads are large against the rotors")
+        return (f"{how}, and{around} this per-joint argument amplifies those loads "
+                f"{self.gain:.2g} times per pass, where it needs less than 1: {why} "
+                f"({self.names[i]}'s sensor carries {ratio:.2g} times its own inertia M + mu of "
                 f"{self.names[j]}'s acceleration); larger reflected rotor inertias "
                 "I_m gamma^2 lower it")
 
     def as_dict(self) -> dict:
-        return {"gain": self.gain, "joints": list(self.joints)}
+        return {"gain": self.gain if math.isfinite(self.gain) else None,
+                "joints": list(self.joints)}
 
 
 def _l1(kernels) -> float:
@@ -89,9 +113,10 @@ def sensor_interconnection(problem, loops) -> Interconnection:
     l1_edd, l1_dedd, Mt_min = np.zeros(n), np.zeros(n), np.full(n, np.inf)
     for i, loop in enumerate(loops):
         for seg, (k0, _) in enumerate(problem.segments[i]):
-            dist = problem.kernels(i, loop, seg)[0]
-            l1_edd[i] = max(l1_edd[i], _l1(dist[2]))
-            l1_dedd[i] = max(l1_dedd[i], _l1(dist[4]))
+            with np.errstate(over="ignore", invalid="ignore"):  # a loop that does not decay
+                dist = problem.kernels(i, loop, seg)[0]
+                l1_edd[i] = max(l1_edd[i], _l1(dist[2]))
+                l1_dedd[i] = max(l1_dedd[i], _l1(dist[4]))
             Mt_min[i] = min(Mt_min[i], loop.M + problem.S0[k0, i] / loop.gamma)
     S = np.array(problem.profile.S, float)
     ratio = np.zeros((n, n))
@@ -105,7 +130,11 @@ def sensor_interconnection(problem, loops) -> Interconnection:
             ratio[i, j] = S[i, j] / (loop.gamma * Mt_min[i])
             route = (min(chain * l1_dedd[j], 2.0 * l1_edd[j]) if paper else l1_edd[j])
             matrix[i, j] = ratio[i, j] * route
-    if n > 1:
+    decays = bool(np.all(np.isfinite(l1_edd) & np.isfinite(l1_dedd))
+                  and max(l1_edd.max(), l1_dedd.max()) <= DECAY_L1_MAX)
+    if not decays:
+        gain, joints = math.nan, ()
+    elif n > 1:
         values, vectors = np.linalg.eig(matrix)
         top = int(np.argmax(np.abs(values)))
         gain = float(np.abs(values[top]))
@@ -114,4 +143,4 @@ def sensor_interconnection(problem, loops) -> Interconnection:
         joints = tuple(names[i] for i in range(n) if share[i] >= CYCLE_SHARE)
     else:
         gain, joints = 0.0, ()
-    return Interconnection(gain, matrix, ratio, names, joints)
+    return Interconnection(gain, matrix, ratio, names, joints, paper)

@@ -122,7 +122,7 @@ def test_the_gain_explains_which_arms_the_per_joint_argument_can_certify(tmp_pat
     net = light.certificate.interconnection
     assert not light.certified and net.gain > 2.0
     reason = light.certificate.reasons[0]
-    assert f"amplifies those readings {net.gain:.2g} times per pass" in reason, reason
+    assert f"amplifies those loads {net.gain:.2g} times per pass" in reason, reason
     assert "the links outweigh the rotors" in reason and "I_m gamma^2" in reason
     assert set(net.joints) >= {"j3", "j4", "j5"}
 
@@ -150,3 +150,21 @@ def test_bounds_json_and_table_carry_the_gain(tmp_path, cli):
     assert 0.0 < net["gain"] < 0.1 and set(net["joints"]) <= {"j1", "j2", "j3"}
     # and the table says it under the certificate
     assert f"the sensor interconnection's gain is {net['gain']:.3g}" in run.out
+
+
+def test_a_loop_that_does_not_decay_has_no_gain(tmp_path):
+    """The paper's gains (lambda = 100 1/s) at 300 Hz on rotors 1/30 as heavy: the joints' own
+    sampled loops do not decay, so their kernels measure that, not the arm. The gain is NaN
+    (null in the JSON) and the refusal does not blame the links."""
+    data = robot_data("paper_planar3")
+    for k, m in enumerate(data["modules"][1:]):
+        m["overrides"] = {"rotor": {"inertia": 0.012 / 2 ** k,
+                                    "inertia_transverse": 0.0072 / 2 ** k},
+                          "motor": {"torque_limit": 1e5}, "sensor": {"full_scale": 1e5}}
+    data["scenario"] = {"duration": 1.0, "rate": 300.0, "gains": {"preset": "paper"}}
+    report = mrr.bounds_for(mrr.scenario_for(str(write_yaml(tmp_path / "slow.yaml", data))))
+    net = report.certificate.interconnection
+    assert not report.certified
+    assert np.isnan(net.gain) and not net.limits and net.as_dict() == {"gain": None,
+                                                                         "joints": []}
+    assert "outweigh" not in report.certificate.reasons[0]
