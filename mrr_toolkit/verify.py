@@ -207,8 +207,12 @@ class Verdict:
                              float(self.scenario.get("transient", 0.0)))
 
     def as_dict(self) -> dict:
+        cert = None if self.bounds is None else self.bounds.certificate
+        net = None if cert is None or cert.interconnection is None else cert.interconnection
         return {"robot": self.robot, "verdict": self.status,
-                "reasons": list(self.reasons), "joints": [j.as_dict() for j in self.joints],
+                "reasons": list(self.reasons),
+                "interconnection": None if net is None else net.as_dict(),
+                "joints": [j.as_dict() for j in self.joints],
                 "scenario": self.scenario, "samples": self.samples,
                 "wall_time_s": self.wall_time_s, "simulated_s": self.sim_time_s}
 

@@ -168,3 +168,11 @@ def test_a_loop_that_does_not_decay_has_no_gain(tmp_path):
     assert np.isnan(net.gain) and not net.limits and net.as_dict() == {"gain": None,
                                                                          "joints": []}
     assert "outweigh" not in report.certificate.reasons[0]
+
+
+def test_verify_json_carries_the_gain(tmp_path, cli):
+    """``verify --json``: the certificate's interconnection, as in ``bounds --json``."""
+    out = tmp_path / "v.json"
+    assert cli(["verify", "paper_planar3", "--duration", "1", "--json", str(out)]).code == 0
+    net = json.loads(out.read_text())["interconnection"]
+    assert set(net) == {"gain", "joints"} and 0.0 < net["gain"] < 0.1
