@@ -12,8 +12,10 @@ without a certificate are counted as such (their runs prove nothing either way).
 
 Prints, per configuration, the runs, violations and bound / max|e| (median and range over joints
 and runs; the median over joints for the nominal run; and against the largest max|e| any run
-reached, the worst the datasheet showed), and as its last line the JSON summary; writes ``summary.json`` and ``table.md`` to
-``--out`` (default ``out/soundness``, outside the tracked docs).
+reached, the worst the datasheet showed), and as its last line the JSON summary; writes
+``summary.json`` and ``table.md`` to ``--out`` (default ``out/soundness``, outside the tracked
+docs; a file there that the study did not write is refused before any run). The JSON is strict:
+a statistic without runs (a configuration with no certificate) is null.
 
     python analysis/soundness.py --configs 24 --runs 45      # >= 1000 runs, about 3 minutes
 """
@@ -217,15 +219,74 @@ def table(summary: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+#: The files soundness.py writes into its ``--out`` folder.
+OUTPUT_FILES = ("summary.json", "table.md")
+
+
+def written_by_soundness(name: str, head: bytes) -> bool:
+    """Whether an existing member of the ``--out`` folder is one this study wrote."""
+    if name == "summary.json":
+        return head.lstrip().startswith(b'{\n  "study": "soundness"')
+    return head.startswith(b"| robot | variant | rate [Hz] | certified |")
+
+
+def _json_safe(value):
+    """``value`` with every non-finite float as None (strict JSON has no NaN)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v) for v in value]
+    return value
+
+
+def _count(low: int, text: str) -> int:
+    """An argparse type: a whole number >= ``low``."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < low:
+        raise argparse.ArgumentTypeError(f"{value} must be >= {low}")
+    return value
+
+
+def _seconds(text: str) -> float:
+    """An argparse type: a finite duration > 0 [s]."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"{value:g} must be a finite number of seconds > 0")
+    return value
+
+
 def main(argv=None) -> int:
+    from mrr_toolkit.errors import MRRError
+    from mrr_toolkit.files import Outputs
+
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--configs", type=int, default=24, help="random configurations")
-    ap.add_argument("--runs", type=int, default=45, help="runs per configuration")
-    ap.add_argument("--builtin-duration", type=float, default=3.0,
+    ap.add_argument("--configs", type=lambda t: _count(0, t), default=24,
+                    help="random configurations")
+    ap.add_argument("--runs", type=lambda t: _count(1, t), default=45,
+                    help="runs per configuration")
+    ap.add_argument("--builtin-duration", type=_seconds, default=3.0,
                     help="simulated time of the built-in robots' runs [s]")
-    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--workers", type=lambda t: _count(1, t), default=2)
     ap.add_argument("--out", default="out/soundness", help="folder for summary.json, table.md")
     args = ap.parse_args(argv)
+    out_dir = Path(args.out)
+    outputs = Outputs()
+    try:  # the folder is checked before the work: a user's file there is never replaced
+        if not out_dir.parent.exists():  # the default out/: its parent folders, not it
+            out_dir.parent.mkdir(parents=True)
+        slot = outputs.folder("--out", str(out_dir), "study", OUTPUT_FILES,
+                              written_by_soundness)
+    except MRRError as exc:
+        print(f"soundness.py: {exc}", file=sys.stderr)
+        return 2
     jobs = [(name, name, args.runs, args.builtin_duration) for name in BUILT_IN]
     jobs += [(f"random_{k}", random_config(k), args.runs, None) for k in range(args.configs)]
     from tqdm import tqdm
@@ -240,15 +301,20 @@ def main(argv=None) -> int:
     order = {job[0]: k for k, job in enumerate(jobs)}
     records.sort(key=lambda r: order[r["robot"]])
     summary = summarize(records)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
-    (out / "table.md").write_text(table(summary), encoding="utf-8")
+    try:
+        with outputs:
+            outputs.put(slot, {"summary.json": json.dumps(_json_safe(summary), indent=2,
+                                                          allow_nan=False) + "\n",
+                               "table.md": table(summary)})
+            outputs.commit()
+    except MRRError as exc:
+        print(f"soundness.py: {exc}", file=sys.stderr)
+        return 2
     sys.stdout.write(table(summary))
     brief = {k: v for k, v in summary.items() if k != "robots"}
     brief["per_robot"] = {p["robot"]: [p["runs"], p["violations"], round(p["ratio_median"], 3),
                                        round(p["ratio_min"], 3)] for p in summary["robots"]}
-    print(json.dumps(brief))
+    print(json.dumps(_json_safe(brief), allow_nan=False))
     return 1 if summary["violations"] else 0
 
 

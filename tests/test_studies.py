@@ -132,3 +132,36 @@ def test_a_quiet_study_shows_no_bar(monkeypatch, capsys):
     shown.tick(5, 10)  # half of the first run
     shown.close()
     assert "0.5/3 runs" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("option, value", [("--runs", "0"), ("--configs", "-1"),
+                                           ("--workers", "0"), ("--builtin-duration", "nan")])
+def test_soundness_refuses_a_bad_option_before_any_run(option, value, capsys):
+    """``--runs 0`` ran and wrote NaN statistics; a NaN duration gave the built-in robots no
+    runs: each is refused by argparse (exit 2) naming the option."""
+    study = _load("soundness")
+    with pytest.raises(SystemExit) as stop:
+        study.main([option, value])
+    assert stop.value.code == 2
+    assert f"argument {option}:" in capsys.readouterr().err
+
+
+def test_soundness_keeps_a_users_file_and_writes_strict_json(tmp_path, capsys):
+    """A user's summary.json in --out is refused before the work (it was overwritten), a file
+    given as --out is one line (it was a traceback after the whole study), and what the study
+    writes is strict JSON (no NaN: the spatial arms have no ratios)."""
+    study = _load("soundness")
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "summary.json").write_text("mine")
+    assert study.main(["--configs", "0", "--out", str(mine)]) == 2
+    assert (mine / "summary.json").read_text() == "mine"
+    assert "summary.json in it exists and was not written" in capsys.readouterr().err
+    (tmp_path / "a_file").write_text("x")
+    assert study.main(["--configs", "0", "--out", str(tmp_path / "a_file")]) == 2
+    assert "is a file" in capsys.readouterr().err
+    record = {"robot": "arm", "certified": False, "runs": 1, "violations": 0, "failures": 0,
+              "ratios": [], "error": None}
+    text = json.dumps(study._json_safe(study.summarize([record])), allow_nan=False)
+    assert json.loads(text)["robots"][0]["ratio_median"] is None
+    assert study.written_by_soundness("table.md", study.table(study.summarize([record])).encode())
