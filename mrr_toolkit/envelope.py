@@ -1141,6 +1141,8 @@ class EnvelopeProblem:
                 f"{self.rate:g} Hz with lambda = {loop.lam:g} 1/s (largest disturbance: {term}; ")
         if net is not None and net.limits:
             return head + net.describe() + ")"
+        if net is not None and net.growing:
+            return head + net.describe_growth() + ")"
         return head + ("the robust, adaptive and sensor terms grow with the error faster than "
                        "the loop rejects them)")
 

@@ -44,6 +44,8 @@ CYCLE_SHARE = 0.1
 #: A joint's own loop whose kernels sum to more than this [-] does not decay over its segment
 #: (a rate too low for its lambda): the gain then measures that loop, not the arm, and is NaN.
 DECAY_L1_MAX = 1e3
+#: A gain below this [-] is round-off (perpendicular joints): it names no cycle.
+NEGLIGIBLE_GAIN = 1e-9
 
 
 @dataclass(frozen=True)
@@ -58,6 +60,7 @@ class Interconnection:
             j's acceleration over joint i's own inertia.
         names: every joint's name, base to tip; joints: those that carry the dominant cycle.
         reads: whether the controllers read their sensors (variant ``paper``).
+        growing: the joints whose own loop does not decay (then the gain is NaN).
     """
 
     gain: float
@@ -66,6 +69,7 @@ class Interconnection:
     names: tuple
     joints: tuple
     reads: bool = True
+    growing: tuple = ()
 
     @property
     def limits(self) -> bool:
@@ -92,6 +96,11 @@ class Interconnection:
                 f"({self.names[i]}'s sensor carries {ratio:.2g} times its own inertia M + mu of "
                 f"{self.names[j]}'s acceleration); larger reflected rotor inertias "
                 "I_m gamma^2 lower it")
+
+    def describe_growth(self) -> str:
+        """One clause for a refusal where a joint's own sampled loop does not decay."""
+        return (f"the sampled loop of {', '.join(self.growing)} does not decay at this rate "
+                "(its responses grow over the run): lower lambda or raise the control rate")
 
     def as_dict(self) -> dict:
         return {"gain": self.gain if math.isfinite(self.gain) else None,
@@ -130,9 +139,10 @@ def sensor_interconnection(problem, loops) -> Interconnection:
             ratio[i, j] = S[i, j] / (loop.gamma * Mt_min[i])
             route = (min(chain * l1_dedd[j], 2.0 * l1_edd[j]) if paper else l1_edd[j])
             matrix[i, j] = ratio[i, j] * route
-    decays = bool(np.all(np.isfinite(l1_edd) & np.isfinite(l1_dedd))
-                  and max(l1_edd.max(), l1_dedd.max()) <= DECAY_L1_MAX)
-    if not decays:
+    grows = ~(np.isfinite(l1_edd) & np.isfinite(l1_dedd)
+              & (np.maximum(l1_edd, l1_dedd) <= DECAY_L1_MAX))
+    growing = tuple(names[i] for i in range(n) if grows[i])
+    if growing:
         gain, joints = math.nan, ()
     elif n > 1:
         values, vectors = np.linalg.eig(matrix)
@@ -140,7 +150,8 @@ def sensor_interconnection(problem, loops) -> Interconnection:
         gain = float(np.abs(values[top]))
         share = np.abs(vectors[:, top].real)
         share = share / share.max() if share.max() > 0 else share
-        joints = tuple(names[i] for i in range(n) if share[i] >= CYCLE_SHARE)
+        joints = (tuple(names[i] for i in range(n) if share[i] >= CYCLE_SHARE)
+                  if gain > NEGLIGIBLE_GAIN else ())
     else:
         gain, joints = 0.0, ()
-    return Interconnection(gain, matrix, ratio, names, joints, paper)
+    return Interconnection(gain, matrix, ratio, names, joints, paper, growing)

@@ -167,7 +167,9 @@ def test_a_loop_that_does_not_decay_has_no_gain(tmp_path):
     assert not report.certified
     assert np.isnan(net.gain) and not net.limits and net.as_dict() == {"gain": None,
                                                                          "joints": []}
-    assert "outweigh" not in report.certificate.reasons[0]
+    reason = report.certificate.reasons[0]
+    assert "outweigh" not in reason and "does not decay at this rate" in reason, reason
+    assert net.growing and set(net.growing) <= {"j1", "j2", "j3"}
 
 
 def test_verify_json_carries_the_gain(tmp_path, cli):
