@@ -191,7 +191,7 @@ class Outputs:
                 fail(f"the {what} is a folder of files: it cannot go to standard output")
             if any(s.target is None for s in self._slots):
                 other = next(s.option for s in self._slots if s.target is None)
-                fail(f"{other} already writes to standard output: only one output can")
+                fail(f"{other} already writes to standard output: only one output can go there")
             slot = _Slot(option, given, None)
             self._slots.append(slot)
             return slot

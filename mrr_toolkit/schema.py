@@ -16,6 +16,7 @@ import math
 import os
 import re
 import stat
+import sys
 from collections.abc import Callable, Mapping
 from pathlib import Path
 
@@ -81,6 +82,8 @@ class _UniqueKeyLoader(yaml.SafeLoader):
     def construct_mapping(self, node, deep=False):
         seen = set()
         for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":  # ``<<: *base``: merged below, and
+                continue  # the mapping's own keys override what it brings
             key = self.construct_object(key_node, deep=True)
             try:
                 duplicate = key in seen
@@ -118,6 +121,9 @@ def _parse(text: str):
         raise
     except (ValueError, TypeError, OverflowError, RecursionError) as exc:
         # e.g. an integer of more digits than Python converts, an unhashable key
+        if isinstance(exc, ValueError) and "integer string conversion" in str(exc):
+            raise yaml.YAMLError(f"holds an integer of more than {sys.get_int_max_str_digits()} "
+                                 "digits, more than any field takes") from None
         raise yaml.YAMLError(f"cannot be read as data ({exc.__class__.__name__}: "
                              f"{cut(str(exc), 120)})") from None
 

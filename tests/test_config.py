@@ -220,6 +220,27 @@ def test_file_level_errors(tmp_path):
         load_config(dup)
 
 
+def test_a_merge_key_merges_and_a_long_integer_is_one_line(tmp_path):
+    """``<<: *base`` is YAML's merge: it was refused as a tag without a constructor. The
+    mapping's own keys override what it merges (no duplicate), a key twice in the mapping
+    itself is still refused; an integer of 5000 digits says so (it quoted Python's limit)."""
+    from mrr_toolkit.schema import load_yaml
+
+    merged = tmp_path / "merge.yaml"
+    merged.write_text("base: &b {duration: 0.5, rate: 500.0}\n"
+                      "scenario:\n  <<: *b\n  rate: 1000.0\n", encoding="utf-8")
+    assert load_yaml(merged)["scenario"] == {"duration": 0.5, "rate": 1000.0}
+    twice = tmp_path / "twice.yaml"
+    twice.write_text("base: &b {duration: 0.5}\nscenario:\n  <<: *b\n  rate: 1.0\n"
+                     "  rate: 2.0\n", encoding="utf-8")
+    with pytest.raises(InputFileError, match="duplicate key 'rate'"):
+        load_yaml(twice)
+    big = tmp_path / "big.yaml"
+    big.write_text("name: a\nseed: " + "9" * 5000 + "\n", encoding="utf-8")
+    with pytest.raises(InputFileError, match="holds an integer of more than 4300 digits"):
+        load_yaml(big)
+
+
 def test_exponent_floats_without_a_dot_are_numbers(tmp_path):
     """YAML 1.1 would read 1e-4 as a string; a datasheet writes it as a number."""
     from mrr_toolkit.catalog import load_catalog
