@@ -404,6 +404,13 @@ def _verification_section(d: dict) -> Section:
     if v["reasons"]:
         s.blocks.append(Bullets(tuple(v["reasons"]), "reasons"))
     s.blocks.append(Para("Scenario: " + _scenario_text(v)))
+    net = v.get("interconnection")
+    if net and net.get("gain") is not None:
+        around = f" around {', '.join(net['joints'])}" if net["joints"] else ""
+        s.blocks.append(Para(
+            f"Sensor interconnection: the per-joint argument of the certificate amplifies the "
+            f"joints' late readings of each other {fmt(net['gain'])} times per pass{around} "
+            "(it closes only below 1: a larger gain needs heavier reflected rotors)."))
     rows = []
     for i, j in enumerate(v["joints"]):
         p = f"verify.joints.{i}"

@@ -294,6 +294,12 @@ def test_verdict_and_its_reasons_are_shown(planar, planar_json):
     text = (planar[0] / "report.html").read_text(encoding="utf-8")
     assert planar_json["verify"]["verdict"] == "pass"
     assert '<span class="badge pass">PASS</span>' in text and "Verdict: <b>PASS</b>" in text
+    # and the certificate's sensor interconnection gain, in both renderings
+    gain = planar_json["verify"]["interconnection"]["gain"]
+    assert 0 < gain < 0.1
+    for name in ("report.html", "report.md"):
+        assert "Sensor interconnection: the per-joint argument" in \
+            (planar[0] / name).read_text(encoding="utf-8")
 
 
 # ----------------------------------------------------------------------------- reconfiguration
