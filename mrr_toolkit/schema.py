@@ -79,22 +79,75 @@ class _UniqueKeyLoader(yaml.SafeLoader):
         self._sizes[id(node)] = self._nodes - before
         return node
 
+    _MERGE = "tag:yaml.org,2002:merge"
+
+    def flatten_mapping(self, node):
+        """Nothing: merge keys are resolved by :meth:`construct_mapping` (PyYAML's flattening
+        rewrites the merged nodes in place, so an anchored mapping read a second time would
+        show the keys it merged as its own, and its order among merged keys varies)."""
+
     def construct_mapping(self, node, deep=False):
-        seen = set()
-        for key_node, _ in node.value:
-            if key_node.tag == "tag:yaml.org,2002:merge":  # ``<<: *base``: merged below, and
-                continue  # the mapping's own keys override what it brings
+        """The mapping of ``node``, refusing a key written twice in it; ``<<`` merges a mapping
+        or a list of mappings (YAML's merge key: the mapping's own keys win, then the earlier
+        of the merged ones)."""
+        if not isinstance(node, yaml.MappingNode):
+            raise yaml.constructor.ConstructorError(
+                None, None, f"expected a mapping, but found {node.id}", node.start_mark)
+        own, merges, seen = [], [], set()
+        for key_node, value_node in node.value:
+            if key_node.tag == self._MERGE:
+                if merges:
+                    raise yaml.constructor.ConstructorError(
+                        None, None, "duplicate key '<<': each key may appear once in a "
+                                    "mapping (merge a list of mappings instead)",
+                        key_node.start_mark)
+                merges.append((key_node, value_node))
+                continue
             key = self.construct_object(key_node, deep=True)
             try:
                 duplicate = key in seen
-            except TypeError:  # an unhashable key; the base class reports it
-                break
+            except TypeError:
+                raise yaml.constructor.ConstructorError(
+                    "while constructing a mapping", node.start_mark,
+                    f"found an unhashable key ({type(key).__name__})",
+                    key_node.start_mark) from None
             if duplicate:
                 raise yaml.constructor.ConstructorError(
                     None, None, f"duplicate key {shown(key)}: each key may appear once in a "
                                 "mapping", key_node.start_mark)
             seen.add(key)
-        return super().construct_mapping(node, deep)
+            own.append((key, value_node))
+        mapping = {}
+        for key_node, value_node in merges:
+            parts = value_node.value if isinstance(value_node, yaml.SequenceNode) \
+                else [value_node]
+            for part in reversed(parts):  # the earlier mapping wins
+                if not isinstance(part, yaml.MappingNode):
+                    raise yaml.constructor.ConstructorError(
+                        None, None, "the merge key '<<' takes a mapping or a list of mappings, "
+                                    f"not a {part.id}", key_node.start_mark)
+                mapping.update(self.construct_mapping(part, deep=True))
+        for key, value_node in own:
+            mapping[key] = self.construct_object(value_node, deep=deep)
+        return mapping
+
+    def construct_yaml_int(self, node):
+        """An integer literal (decimal, hex, octal, binary, sexagesimal) of at most
+        ``sys.get_int_max_str_digits()`` decimal digits: a longer one has no field to go to, and
+        Python cannot print it (an error message quoting it would fail)."""
+        limit = sys.get_int_max_str_digits() or 4300
+        try:
+            value = super().construct_yaml_int(node)
+            if abs(value) >= 10 ** limit:  # more than ``limit`` decimal digits
+                raise ValueError
+        except ValueError:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"an integer of more than {limit} digits: no field takes one",
+                node.start_mark) from None
+        return value
+
+
+_UniqueKeyLoader.add_constructor("tag:yaml.org,2002:int", _UniqueKeyLoader.construct_yaml_int)
 
 
 # YAML 1.1 (PyYAML) reads 1e-4 as a string: a float needs a dot there. YAML 1.2 and every

@@ -223,7 +223,8 @@ def test_file_level_errors(tmp_path):
 def test_a_merge_key_merges_and_a_long_integer_is_one_line(tmp_path):
     """``<<: *base`` is YAML's merge: it was refused as a tag without a constructor. The
     mapping's own keys override what it merges (no duplicate), a key twice in the mapping
-    itself is still refused; an integer of 5000 digits says so (it quoted Python's limit)."""
+    itself is still refused; an integer of 5000 digits says so, with its place (it quoted
+    Python's limit; in hex, as a key, it crashed the error message that named it)."""
     from mrr_toolkit.schema import load_yaml
 
     merged = tmp_path / "merge.yaml"
@@ -235,9 +236,33 @@ def test_a_merge_key_merges_and_a_long_integer_is_one_line(tmp_path):
                      "  rate: 2.0\n", encoding="utf-8")
     with pytest.raises(InputFileError, match="duplicate key 'rate'"):
         load_yaml(twice)
+    # an anchored mapping that merges, read again through its alias: its own keys are its own
+    # (PyYAML's in-place flattening showed the merged ones beside them: "duplicate key")
+    again = tmp_path / "again.yaml"
+    again.write_text("a: {<<: &m {<<: {x: 1}, x: 2, y: 3}}\nb: *m\n", encoding="utf-8")
+    assert load_yaml(again) == {"a": {"x": 2, "y": 3}, "b": {"x": 2, "y": 3}}
+    # a list of mappings: the earlier wins; two merge keys are one key written twice
+    order = tmp_path / "order.yaml"
+    order.write_text("s: {<<: [{rate: 1000.0, gains: 1}, {rate: 500.0}]}\n", encoding="utf-8")
+    assert load_yaml(order) == {"s": {"rate": 1000.0, "gains": 1}}
+    two = tmp_path / "two.yaml"
+    two.write_text("s:\n  <<: {rate: 1.0}\n  <<: {rate: 2.0}\n", encoding="utf-8")
+    with pytest.raises(InputFileError, match="line 3, column 3: duplicate key '<<'"):
+        load_yaml(two)
+    scalar = tmp_path / "scalar.yaml"
+    scalar.write_text("n: &n 3\ns:\n  <<: *n\n", encoding="utf-8")
+    with pytest.raises(InputFileError, match="line 3, column 3: the merge key '<<' takes a "
+                                             "mapping"):
+        load_yaml(scalar)
+    # an integer too long to print, in any base and as a key too, is named where it is
+    hexa = tmp_path / "hex.yaml"
+    hexa.write_text("name: a\n? 0x" + "f" * 5000 + "\n: 1\n", encoding="utf-8")
+    with pytest.raises(InputFileError, match="line 2, column 3: an integer of more than"):
+        load_yaml(hexa)
     big = tmp_path / "big.yaml"
     big.write_text("name: a\nseed: " + "9" * 5000 + "\n", encoding="utf-8")
-    with pytest.raises(InputFileError, match="holds an integer of more than 4300 digits"):
+    with pytest.raises(InputFileError, match="line 2, column 7: an integer of more than 4300 "
+                                             "digits"):
         load_yaml(big)
 
 
