@@ -49,10 +49,10 @@ from .catalog import FRICTION_NAMES, SensorSpec
 from .envelope import MARGIN, MAX_PASSES, Certificate, EnvelopeProblem, joint_loop
 from .errors import ConfigError, InfeasibleError
 from .friction import linearisation_remainder_bound, parameter_split, regressor_bounds
-from .interconnection import sensor_interconnection
 from .gains import PAPER_GAINS, Channel, Gains, auto_gains, epsilon_of, gains_at_lambda
 from .gains import robust_gain
 from .gains import lambda_ceiling, loop_gain_ceiling
+from .interconnection import sensor_interconnection
 from .model import RobotModel
 from .progress import status
 from .property1 import Property1, property1
@@ -591,7 +591,7 @@ def _derive(robot, reference, preset, target_error, rate, initial_error, p1, sen
         index = {name: i for i, name in enumerate(names)}
         loops = [joint_loop(robot, i, jb, variant, index) for i, jb in enumerate(joints)]
         net = sensor_interconnection(problem, loops)
-        if net.limits and "amplifies those loads" not in uncertified:
+        if net.limits and not net.named_in(uncertified):
             uncertified = f"{uncertified}; {net.describe()}"
         cert = Certificate((), False, 0, float(rate), substeps, (uncertified,), net)
         # The reason is the certificate's (the table and JSON show it once), not each joint's.

@@ -125,9 +125,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.ndimage import maximum_filter1d
 
-from .interconnection import Interconnection, sensor_interconnection
 from .friction import (estimate_box_bounds, parameter_split, rate_bounds, sign_pulse,
                        viscous_bounds, window_bounds)
+from .interconnection import Interconnection, sensor_interconnection
 from .loop_kernels import (buffers, causal, kernel_heads, pulse_response, respond,
                            segment_kernels, signed_parts, stack_heads, truncate,
                            worst_pulses)

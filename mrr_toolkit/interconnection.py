@@ -46,6 +46,7 @@ CYCLE_SHARE = 0.1
 DECAY_L1_MAX = 1e3
 #: A gain below this [-] is round-off (perpendicular joints): it names no cycle.
 NEGLIGIBLE_GAIN = 1e-9
+_AMPLIFIES = "this per-joint argument amplifies those loads"
 
 
 @dataclass(frozen=True)
@@ -91,11 +92,16 @@ class Interconnection:
         ratio = self.load_ratio[i, j]
         why = ("the links outweigh the rotors" if ratio >= 1.0 else
                "the links' loads are large against the rotors")
-        return (f"{how}, and{around} this per-joint argument amplifies those loads "
+        return (f"{how}, and{around} {_AMPLIFIES} "
                 f"{self.gain:.2g} times per pass, where it needs less than 1: {why} "
                 f"({self.names[i]}'s sensor carries {ratio:.2g} times its own inertia M + mu of "
                 f"{self.names[j]}'s acceleration); larger reflected rotor inertias "
                 "I_m gamma^2 lower it")
+
+    @staticmethod
+    def named_in(reason: str) -> bool:
+        """Whether ``reason`` already holds a :meth:`describe` clause (of any loops)."""
+        return _AMPLIFIES in reason
 
     def describe_growth(self) -> str:
         """One clause for a refusal where a joint's own sampled loop does not decay."""

@@ -410,7 +410,7 @@ def _verification_section(d: dict) -> Section:
         s.blocks.append(Para(
             f"Sensor interconnection: the per-joint argument of the certificate amplifies the "
             f"joints' late readings of each other {fmt(net['gain'])} times per pass{around} "
-            "(it closes only below 1: a larger gain needs heavier reflected rotors)."))
+            "(it closes only below 1; heavier reflected rotors lower it)."))
     rows = []
     for i, j in enumerate(v["joints"]):
         p = f"verify.joints.{i}"

@@ -11,6 +11,7 @@ HTML. This module imports nothing of the toolkit: it reads the results' attribut
 from __future__ import annotations
 
 import html
+import math
 from dataclasses import dataclass
 
 
@@ -86,12 +87,14 @@ def bounds_layout(report) -> Layout:
                      + ", ".join(f"{s.name} {s.max_torque:.4g}/{s.full_scale:g} N m"
                                  for s in report.sensor_load))
     cert = report.certificate
-    if cert is not None and cert.certified and cert.interconnection is not None:
+    if cert is not None and cert.certified:
         net = cert.interconnection
+        gain = ("" if net is None or not math.isfinite(net.gain) else
+                f"; the sensor interconnection's gain is {net.gain:.3g} (the per-joint argument "
+                "needs < 1)")
         lines.append("")
         lines.append(f"certificate: the envelopes closed in {cert.passes} pass"
-                     f"{'es' if cert.passes != 1 else ''}; the sensor interconnection's gain is "
-                     f"{net.gain:.3g} (the per-joint argument needs < 1)")
+                     f"{'es' if cert.passes != 1 else ''}{gain}")
     notes = [f"  {j.name}: {n}" for j in report.joints for n in j.notes]
     notes += [f"  {s.name}: the reference loads its torque sensor to {s.max_torque:.4g} N m at "
               f"t = {s.time:.3g} s, beyond its {s.full_scale:g} N m full scale: the modules "
