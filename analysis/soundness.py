@@ -200,7 +200,7 @@ def summarize(records: list[dict]) -> dict:
             "median_worst_ratio": float(np.nanmedian([p["worst_median"] for p in certified]))
             if certified else None,
             # The sensor interconnection's gain (mrr_toolkit.interconnection): the largest any
-            # certified configuration had (an envelope of this kind cannot close from 1 up).
+            # certified configuration had (from 1 up an envelope of this kind does not close).
             "largest_certified_gain": max(gains) if gains else None, "robots": per}
 
 

@@ -173,10 +173,8 @@ def _parse(text: str):
     except yaml.YAMLError:
         raise
     except (ValueError, TypeError, OverflowError, RecursionError) as exc:
-        # e.g. an integer of more digits than Python converts, an unhashable key
-        if isinstance(exc, ValueError) and "integer string conversion" in str(exc):
-            raise yaml.YAMLError(f"holds an integer of more than {sys.get_int_max_str_digits()} "
-                                 "digits, more than any field takes") from None
+        # e.g. a structure too deep for the constructor (integers too long to print are
+        # refused where they are, _UniqueKeyLoader.construct_yaml_int)
         raise yaml.YAMLError(f"cannot be read as data ({exc.__class__.__name__}: "
                              f"{cut(str(exc), 120)})") from None
 
