@@ -166,8 +166,8 @@ _UniqueKeyLoader.add_implicit_resolver(
 
 
 def _parse(text: str):
-    """Parse YAML; every failure is a :class:`yaml.YAMLError` (a number too long to convert, a
-    structure too deep for the constructor included)."""
+    """Parse YAML; every failure is a :class:`yaml.YAMLError` (a structure too deep for the
+    constructor included)."""
     try:
         return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError:
