@@ -18,6 +18,7 @@ both values and how to rebuild the URDF from its configuration.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 import xml.etree.ElementTree as ET
@@ -307,7 +308,26 @@ def datasheet_from_data(path, entry, index: int) -> tuple[str, JointModule]:
         _fail(path, f"<mrr_toolkit> module {module_id}: no module type")
     sheet = parse_datasheet(type_name, form, Fields(form, str(path),
                                                     f"<mrr_toolkit> module {module_id}"))
+    extra = _unknown_field(d, dataclasses.asdict(sheet))
+    if extra is not None:
+        _fail(path, f"<mrr_toolkit> module {module_id}: module data has a field {extra!r} the "
+                    f"toolkit does not write (a hand edit?): rebuild the URDF with "
+                    f"mrr-config build CONFIG -o FILE")
     return module_id, sheet
+
+
+def _unknown_field(given, expected, prefix: str = "") -> str | None:
+    """The dotted path of the first key of ``given`` (module data as read) that ``expected``
+    (the data the toolkit writes for the same datasheet) lacks, at any depth; None if none."""
+    if not (isinstance(given, Mapping) and isinstance(expected, Mapping)):
+        return None
+    for key, value in given.items():
+        if key not in expected:
+            return f"{prefix}{key}"
+        inner = _unknown_field(value, expected[key], f"{prefix}{key}.")
+        if inner is not None:
+            return inner
+    return None
 
 
 def _close(a: float, b: float) -> bool:

@@ -92,6 +92,12 @@ BROKEN = {
         "outside its range"),
     "gear ratio 1e300 in the module data": (
         lambda r: _datasheet(r, 1, lambda d: d.update(gear_ratio=1e300)), "gear_ratio"),
+    "an unknown field in the module data": (
+        lambda r: _datasheet(r, 0, lambda d: d.update(colour="red")),
+        "module data has a field 'colour' the toolkit does not write"),
+    "an unknown field deep in the module data": (
+        lambda r: _datasheet(r, 1, lambda d: d["link"].update(colour="red")),
+        "module data has a field 'link.colour'"),
     "module data not a mapping": (
         lambda r: list(r.find("mrr_toolkit").iter("module"))[0].set("data", "[1, 2]"),
         "expected"),
