@@ -54,6 +54,11 @@ def build_command(config: str | None, catalog: str | None, output: str | None) -
             else:
                 srdf = outputs.file(current().spelled("-o", "path"), str(beside), "SRDF")
         robot = load_robot(config, catalog)
+        # The file's scenario is not built into the URDF, but a mistake in it is the file's
+        # mistake: it is named now, as bounds and verify would name it
+        from .scenario import parse_scenario  # noqa: PLC0415
+
+        parse_scenario(robot)
         text = build_urdf(robot)
         if slot is not None:
             outputs.put(slot, text)

@@ -177,6 +177,9 @@ BAD = [
         "expected a mapping"),
     Bad("unknown top-level field", _from("paper_planar3", _set("gravty", [0, 0, -9.81])),
         "gravty", "[0, 0, -9.81]", "unknown field; known fields here: description, gravity"),
+    # the scenario is not in the URDF, but a mistake in it is the file's: named by build too
+    Bad("unknown scenario field", _from("paper_planar3", _set("scenario", "duraton", 5)),
+        "scenario.duraton", "5", "unknown field; known fields here: duration, friction"),
     Bad("unknown module field", _from("spatial_arm6", _set("modules", 3, "mout", {})),
         "modules[3].mout", "{}", "unknown field; known fields here: id, mount, overrides, type"),
     Bad("unknown field in a mount", _from("spatial_arm6",
