@@ -35,6 +35,13 @@ def _problem_and_loops(scenario):
     return report, seen["problem"], seen["loops"]
 
 
+@pytest.fixture(scope="module")
+def arm6():
+    """spatial_arm6's 1 s scenario, its bounds and the last certificate's problem and loops."""
+    scenario = mrr.scenario_for("spatial_arm6", duration=1.0)
+    return (scenario, *_problem_and_loops(scenario))
+
+
 def _heavier_rotors(tmp_path, factor):
     """spatial_arm6 with every actuator's rotor ``factor`` times heavier (both inertias)."""
     from mrr_toolkit.catalog import load_catalog
@@ -50,15 +57,14 @@ def _heavier_rotors(tmp_path, factor):
     return write_yaml(tmp_path / "heavy.yaml", data)
 
 
-def test_the_load_ratios_are_the_arms_inverse_dynamics():
+def test_the_load_ratios_are_the_arms_inverse_dynamics(arm6):
     """load_ratio_ij gamma_i (M_i + mu0_i) is the sensor's sensitivity to joint j's
     acceleration: recomputed here from differences of Pinocchio's RNEA (linear in the
     accelerations, rotors turning gamma_j times as fast), at the samples the profile uses, with
     its margin; mu0_i lies between the least and largest own load along the run."""
     import pinocchio as pin
 
-    scenario = mrr.scenario_for("spatial_arm6", duration=1.0)
-    report, problem, loops = _problem_and_loops(scenario)
+    scenario, report, problem, loops = arm6
     net = report.certificate.interconnection
     robot = problem.robot
     n = robot.n
@@ -95,10 +101,10 @@ def test_the_load_ratios_are_the_arms_inverse_dynamics():
     assert net.load_ratio.max() > 1.0
 
 
-def test_the_gain_is_the_spectral_radius_of_a_nonnegative_matrix():
+def test_the_gain_is_the_spectral_radius_of_a_nonnegative_matrix(arm6):
     """Perron-Frobenius: for a nonnegative matrix the spectral radius lies between the least
     and the largest row sum, and is at least sqrt(G_ij G_ji) for every pair (a 2-cycle)."""
-    report, _, _ = _problem_and_loops(mrr.scenario_for("spatial_arm6", duration=1.0))
+    report = arm6[1]
     net = report.certificate.interconnection
     G = net.matrix
     assert np.all(G >= 0) and np.all(np.diag(G) == 0)
@@ -113,12 +119,12 @@ def test_the_gain_is_the_spectral_radius_of_a_nonnegative_matrix():
     assert np.linalg.norm(G @ x) == pytest.approx(net.gain, rel=1e-6)
 
 
-def test_the_gain_explains_which_arms_the_per_joint_argument_can_certify(tmp_path):
+def test_the_gain_explains_which_arms_the_per_joint_argument_can_certify(arm6, tmp_path):
     """spatial_arm6's links outweigh its rotors: the gain is above 1, there is no certificate,
     and the refusal says so with the gain and the ratio that makes it. The same arm with 16
     times heavier rotors has a gain below 1 and is certified for its 1 mrad target; the
     paper's robot, whose rotors dominate, has a gain of a few percent."""
-    light = mrr.bounds_for(mrr.scenario_for("spatial_arm6", duration=1.0))
+    light = arm6[1]
     net = light.certificate.interconnection
     assert not light.certified and net.gain > 2.0
     reason = light.certificate.reasons[0]
