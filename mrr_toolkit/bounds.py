@@ -588,9 +588,7 @@ def _derive(robot, reference, preset, target_error, rate, initial_error, p1, sen
     load = () if duration is None else reference_sensor_load(robot, reference, duration)
     cert = None
     if problem is not None and uncertified is not None:
-        index = {name: i for i, name in enumerate(names)}
-        loops = [joint_loop(robot, i, jb, variant, index) for i, jb in enumerate(joints)]
-        net = sensor_interconnection(problem, loops)
+        net = sensor_interconnection(problem, _loops(robot, joints, variant))
         if net.limits and not net.named_in(uncertified):
             uncertified = f"{uncertified}; {net.describe()}"
         cert = Certificate((), False, 0, float(rate), substeps, (uncertified,), net)
@@ -799,12 +797,17 @@ def _command_saturation(problem, robot, loops) -> tuple:
     return tuple(why)
 
 
+def _loops(robot, joints, variant) -> list:
+    """The envelope's :class:`~mrr_toolkit.envelope.JointLoop` of every joint, base to tip."""
+    index = {name: i for i, name in enumerate(robot.joint_names)}
+    return [joint_loop(robot, i, jb, variant, index) for i, jb in enumerate(joints)]
+
+
 def _certify(problem, robot, joints, variant, start=None):
     """The envelope certificate, and the joints' bounds replaced by the envelope's. ``start``:
     assumed envelopes to begin the fixed point from (an auto design's, each joint's own
     against the joints below it: nearer the fixed point than zero)."""
-    index = {name: i for i, name in enumerate(robot.joint_names)}
-    loops = [joint_loop(robot, i, jb, variant, index) for i, jb in enumerate(joints)]
+    loops = _loops(robot, joints, variant)
     cert = problem.certify(loops) if start is None else problem.certify(loops, start=start)
     saturated = _saturation(problem, robot)
     if cert.certified and not saturated:
